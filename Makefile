@@ -9,10 +9,8 @@ export ROS_DOMAIN_ID ?= 61
 export PYTHONUNBUFFERED := 1
 
 NUMPY1_VENV ?= .venv-numpy1
-NUMPY1_TESTS := test/test_model.py test/test_closed_form.py test/test_seed_examples.py \
-	test/test_inertia.py test/test_urdf_errors.py test/test_identities.py test/test_batch.py \
-	test/test_no_compiler.py test/test_pinocchio.py test/test_jitcache.py test/test_readme.py \
-	test/test_bag_accel.py test/test_bag_check.py
+NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
+	test/bag/test_bag_check.py
 
 .PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
 
@@ -44,7 +42,7 @@ test-numpy1: $(NUMPY1_VENV)/.installed
 	$(NUMPY1_VENV)/bin/python -m pytest -q -p no:cacheprovider $(NUMPY1_TESTS)
 
 demo: $(STAMP)
-	$(PY) -m invdyn_ros.demo
+	$(PY) -m tools.demo
 
 bench: $(STAMP)
 	$(PY) bench/bench_core.py
@@ -52,7 +50,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_check.py
 
 bags: $(STAMP)
-	$(PY) bags/make_bags.py
+	$(PY) -m tools.make_bags
 
 lint: $(STAMP)
 	$(PY) -m pytest -q test/test_flake8.py test/test_pep257.py

@@ -17,11 +17,12 @@ import time
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'test'))
+sys.path.insert(0, str(ROOT / 'test' / 'support'))
 
 from bagfactory import excitation, make_bag, wrenches  # noqa: E402, I100
 from invdyn_ros import RobotModel  # noqa: E402
-from invdyn_ros.bag.check import build_parser, compute  # noqa: E402
+from invdyn_ros.bag.check import compute  # noqa: E402
+from invdyn_ros.cli.check import build_parser  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 from rosbags.typesys import get_typestore, Stores  # noqa: E402
 
@@ -90,7 +91,7 @@ def main() -> None:
             print(f'  {name + ":":32s} {took * 1e3:8.1f} ms   ratio {took / base:.2f} '
                   f'(limit 1.50)')
         cold_base = _cold([sys.executable, '-c', BASELINE, str(path)])
-        cold_check = _cold([sys.executable, '-m', 'invdyn_ros.bag.check', str(path), '--json'])
+        cold_check = _cold([sys.executable, '-m', 'invdyn_ros.cli.check', str(path), '--json'])
         startup = _cold([sys.executable, '-c', STARTUP]) - _cold([sys.executable, '-c',
                                                                   'import rosbags.highlevel'])
         print(f'  fresh interpreter, read + deserialise: {cold_base * 1e3:8.1f} ms')

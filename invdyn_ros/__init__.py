@@ -1,19 +1,29 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""invdyn_ros: RNEA inverse dynamics from a URDF, for ROS 2 nodes and offline bag checks."""
-import os
+"""
+invdyn_ros: RNEA inverse dynamics from a URDF, for ROS 2 nodes and offline bag checks.
 
-# The batch kernels run on numba's OpenMP threads; OpenMP's default of spinning idle threads
-# stalls each call by tens of ms when the cores are shared with other processes (a ROS graph
-# always is). Only a default: a value the user set wins.
-os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
+The layers are subpackages, each importing only from those above it in this list: ``core``
+(numpy and numba), ``description`` (URDF and parameter files into a core model), ``live`` (the
+rclpy-free logic the node and the bag tools share), then ``node`` (rclpy), ``bag`` (rosbags,
+mcap) and ``cli``. ``RobotModel`` is loaded on first use, so that importing the errors or the
+description layer does not load numba.
+"""
+from typing import Any
 
-from invdyn_ros.errors import (  # noqa: E402 - after the environment default above
+from invdyn_ros.errors import (
     BagError, DynamicsError, InertiaError, InvdynError, StateError, URDFError,
 )
-from invdyn_ros.model import RobotModel  # noqa: E402
 
 __all__ = [
     'BagError', 'DynamicsError', 'InertiaError', 'InvdynError', 'RobotModel', 'StateError',
     'URDFError',
 ]
 __version__ = '0.1.0'
+
+
+def __getattr__(name: str) -> Any:
+    """Load ``RobotModel`` (and with it the compiled kernels) when it is first asked for."""
+    if name == 'RobotModel':
+        from invdyn_ros.core.model import RobotModel
+        return RobotModel
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')

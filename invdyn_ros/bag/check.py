@@ -8,8 +8,7 @@ that do not match the URDF); a cut-short bag is still reported on, then exits 2.
 """
 from __future__ import annotations
 
-import argparse
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 import gc
 from pathlib import Path
 import sys
@@ -18,77 +17,41 @@ from typing import Optional, Sequence
 from invdyn_ros.bag import align, msgs
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW, estimate_acceleration
 from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.result import CheckResult
 from invdyn_ros.errors import BagError, InvdynError
+from invdyn_ros.live.settings import DEFAULTS
 import numpy as np
 
 PROGRESS_MIN_MESSAGES = 20000
 """Bags with fewer messages than this finish too fast for a progress bar to help."""
 
 
-@dataclass
-class CheckResult:
-    """Computed and reference torques [N m | N] on the samples that have both."""
+@dataclass(frozen=True)
+class CheckOptions:
+    """
+    What to check and how: the bag, the model's source, the topics and the pairing rules.
+
+    Timeouts [s] and the acceleration fit's half window [s] follow invdyn_node's defaults.
+    ``compare=False`` computes the torques without looking for a reference (judging answers).
+    """
 
     bag: str
-    joint_names: tuple
-    time: np.ndarray
-    computed: np.ndarray
-    reference: np.ndarray
-    reference_source: str
-    acceleration_source: str
-    robot: str
-    problem: Optional[str] = None
-    notes: list = field(default_factory=list)
-    all_stamps: np.ndarray = None
-    all_log: np.ndarray = None
-    all_computed: np.ndarray = None
-    inputs: dict = field(default_factory=dict)
-    """Per joint state (all of them): model, q, v, a, wrench (or None), compared (mask)."""
-
-    @property
-    def samples(self) -> int:
-        """Return the number of compared samples."""
-        return int(self.computed.shape[0])
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """Return the command line parser of invdyn_check."""
-    p = argparse.ArgumentParser(
-        prog='invdyn_check', description='Recompute inverse-dynamics torques from the joint '
-        'states in a bag (offline, batched) and compare them with a reference.')
-    p.add_argument('bag', help='rosbag2 directory (MCAP or sqlite3), .mcap file or ROS 1 .bag')
-    p.add_argument('--urdf', help='URDF file (default: the bag’s /robot_description)')
-    p.add_argument('--robot-description-topic', default='/robot_description')
-    p.add_argument('--base-link', help='model only the subtree below this link')
-    p.add_argument('--tip-link', help='link the tip wrench acts on (default: the wrench frame)')
-    p.add_argument('--joint-states-topic', default='/joint_states')
-    p.add_argument('--accel-topic', default='/desired_accelerations')
-    p.add_argument('--accel-source', choices=('auto', 'topic', 'estimate'), default='auto',
-                   help='auto: the acceleration topic when the bag has it, else estimate from '
-                   'the velocities')
-    p.add_argument('--accel-field', choices=('auto', 'position', 'velocity', 'effort'),
-                   default='auto', help='JointState field holding the accelerations (auto: the '
-                   'one field that is filled)')
-    p.add_argument('--accel-window', type=float, default=DEFAULT_HALF_WINDOW, metavar='S',
-                   help='half width of the velocity fit window [s] (default %(default)s)')
-    p.add_argument('--accel-timeout', type=float, default=0.1, metavar='S',
-                   help='an acceleration older than S s counts as zero, as in invdyn_node '
-                   '(default %(default)s)')
-    p.add_argument('--wrench-topic', default='/tip_wrench')
-    p.add_argument('--wrench-timeout', type=float, default=0.1, metavar='S',
-                   help='a tip wrench older than S s counts as zero (default %(default)s)')
-    ref = p.add_mutually_exclusive_group()
-    ref.add_argument('--reference', choices=('effort',), default='effort',
-                     help='compare with the measured effort of the joint states (default)')
-    ref.add_argument('--reference-topic', metavar='TOPIC',
-                     help='compare with the effort of this sensor_msgs/JointState topic')
-    ref.add_argument('--no-reference', action='store_true', help=argparse.SUPPRESS)
-    p.add_argument('--json', action='store_true', help='print one JSON object instead')
-    p.add_argument('--plot', metavar='FILE.png', help='write computed vs reference plots')
-    p.add_argument('--output', metavar='OUT_BAG',
-                   help='write the bag’s messages plus /computed_torques to a new MCAP bag')
-    p.add_argument('--computed-topic', default='/computed_torques', help=argparse.SUPPRESS)
-    return p
+    urdf: Optional[str] = None
+    robot_description_topic: str = '/robot_description'
+    base_link: Optional[str] = None
+    tip_link: Optional[str] = None
+    joint_states_topic: str = '/joint_states'
+    accel_topic: str = '/desired_accelerations'
+    accel_source: str = 'auto'
+    accel_field: str = 'auto'
+    accel_window: float = DEFAULT_HALF_WINDOW
+    accel_timeout: float = DEFAULTS['acceleration_timeout']
+    wrench_topic: str = '/tip_wrench'
+    wrench_timeout: float = DEFAULTS['wrench_timeout']
+    reference_topic: Optional[str] = None
+    compare: bool = True
+    output: Optional[str] = None
+    computed_topic: str = '/computed_torques'
 
 
 def _collect(reader: BagReader, topics: Sequence[str]) -> dict[str, list]:
@@ -151,9 +114,9 @@ def _require_type(reader: BagReader, topic: Optional[str], option: str, msgtype:
                        f'not {msgtype}')
 
 
-def compute(args) -> CheckResult:
-    """Run the check described by parsed `args`; raise BagError for bad input."""
-    from invdyn_ros.model import RobotModel
+def check(args: CheckOptions) -> CheckResult:
+    """Run the check that ``args`` describe; raise BagError for bad input."""
+    from invdyn_ros.core.model import RobotModel
     if args.output and Path(args.output).resolve() in (Path(args.bag).resolve(),
                                                        Path(args.bag).resolve().parent):
         raise BagError(f'--output {args.output} would overwrite the bag being read')
@@ -184,8 +147,7 @@ def compute(args) -> CheckResult:
                 wanted.append(extra)
         items = _collect(reader, list(dict.fromkeys(wanted)))
         problem = reader.problem
-        result = _evaluate(args, reader, items, RobotModel)
-        result.problem = problem
+        result = replace(_evaluate(args, reader, items, RobotModel), problem=problem)
         if args.output:
             from invdyn_ros.bag.report import write_output_bag
             try:
@@ -259,7 +221,7 @@ def _evaluate(args, reader: BagReader, items: dict, RobotModel) -> CheckResult:
     return CheckResult(bag=str(reader.path), joint_names=names, time=times[rows],
                        computed=computed[rows], reference=reference[rows],
                        reference_source=ref_source, acceleration_source=accel_source,
-                       robot=model.robot_name, notes=notes, all_stamps=js.stamp_ns,
+                       robot=model.robot_name, notes=tuple(notes), all_stamps=js.stamp_ns,
                        all_log=js.log_ns, all_computed=computed,
                        inputs={'model': model, 'q': q, 'v': v, 'a': a, 'wrench': wrench,
                                'compared': rows})
@@ -295,7 +257,7 @@ def _estimated(js: msgs.JointSeries, v: np.ndarray, half_window: float):
 
 
 def _reference(args, reader, items, js, names, where):
-    if args.no_reference:  # for callers that only want the computed torques (explain.py)
+    if not args.compare:
         return np.zeros((len(js), len(names))), 'none', np.ones(len(js), dtype=bool)
     if args.reference_topic:
         topic = args.reference_topic
@@ -315,37 +277,3 @@ def _reference(args, reader, items, js, names, where):
         raise BagError(f'{where} {args.joint_states_topic}: {len(js)} joint states without a '
                        'complete effort field: give --reference-topic')
     return effort, f'{args.joint_states_topic} effort', np.ones(len(js), dtype=bool)
-
-
-def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Command line entry point; return the exit status."""
-    args = build_parser().parse_args(argv)
-    from invdyn_ros.bag import report
-    try:
-        result = compute(args)
-    except BagError as err:
-        print(f'invdyn_check: {err}', file=sys.stderr)
-        return 2
-    if args.json:
-        print(report.json_text(result))
-    else:
-        print(report.table(result))
-    if args.plot:
-        try:
-            report.plot(result, args.plot)
-        except OSError as err:
-            print(f'invdyn_check: --plot {args.plot}: {err}', file=sys.stderr)
-            return 2
-        if not args.json:
-            print(f'plot: {args.plot}')
-    if args.output and not args.json:
-        print(f'output bag: {args.output}')
-    if result.problem:
-        print(f'invdyn_check: bag {result.bag} is damaged; reported on the {result.samples} '
-              f'samples read before: {result.problem}', file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -14,13 +14,13 @@ some other sample's inputs does not happen by chance.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import os
 
 from typing import Optional
 
 from invdyn_ros.bag.align import match_equal
-from invdyn_ros.bag.check import build_parser, compute
+from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.bag.compare import efforts
 import numpy as np
 
@@ -66,18 +66,17 @@ def judge(bag: str | os.PathLike, answers_topic: str = '/feedforward_torques',
     else from `bag` itself. `tol` is relative to max(1, largest |torque|); N m | N.
     """
     if answers_bag is None:
-        result = compute(build_parser().parse_args([str(bag), '--reference-topic',
-                                                    answers_topic]))
+        result = check(CheckOptions(str(bag), reference_topic=answers_topic))
         rows = np.flatnonzero(result.inputs['compared'])
         answers = result.reference
     else:
-        result = compute(build_parser().parse_args([str(bag), '--no-reference']))
+        result = check(CheckOptions(str(bag), compare=False))
         names = result.joint_names
         given = efforts(answers_bag, answers_topic, names)
         idx = match_equal(given.stamp_ns, result.all_stamps)
         rows = np.flatnonzero(idx >= 0)
         answers = given.effort[idx[rows]]
-        result.computed = result.all_computed[rows]
+        result = replace(result, computed=result.all_computed[rows])
     inputs = result.inputs
     model, q, v, a, w = (inputs[k] for k in ('model', 'q', 'v', 'a', 'wrench'))
     scale = max(1.0, float(np.max(np.abs(answers)))) if answers.size else 1.0

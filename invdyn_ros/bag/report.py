@@ -7,17 +7,14 @@ Torques are N m for revolute joints and N for prismatic ones; errors are compute
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING
 
 from invdyn_ros.bag import msgs
 from invdyn_ros.bag.bagio import BagReader, BagWriter
+from invdyn_ros.bag.result import CheckResult
 import numpy as np
 
-if TYPE_CHECKING:
-    from invdyn_ros.bag.check import CheckResult
 
-
-def statistics(result: 'CheckResult') -> dict[str, np.ndarray]:
+def statistics(result: CheckResult) -> dict[str, np.ndarray]:
     """Per-joint RMS and max abs error, correlation and reference RMS, in joint order."""
     err = result.computed - result.reference
     rms = np.sqrt(np.mean(err ** 2, axis=0))
@@ -32,12 +29,12 @@ def statistics(result: 'CheckResult') -> dict[str, np.ndarray]:
             'reference_rms': ref_rms}
 
 
-def _span(result: 'CheckResult') -> float:
+def _span(result: CheckResult) -> float:
     """Return the time span [s] of the compared samples (stamps need not be in order)."""
     return float(result.time.max() - result.time.min()) if result.samples else 0.0
 
 
-def table(result: 'CheckResult') -> str:
+def table(result: CheckResult) -> str:
     """Return the human-readable report: a header, one line per joint, notes."""
     stats = statistics(result)
     duration = _span(result)
@@ -65,7 +62,7 @@ def table(result: 'CheckResult') -> str:
     return '\n'.join(lines)
 
 
-def to_json(result: 'CheckResult') -> dict:
+def to_json(result: CheckResult) -> dict:
     """Return the JSON report as a dict (per-joint lists follow `joint_names`)."""
     stats = statistics(result)
 
@@ -89,12 +86,12 @@ def to_json(result: 'CheckResult') -> dict:
     }
 
 
-def json_text(result: 'CheckResult') -> str:
+def json_text(result: CheckResult) -> str:
     """Return the JSON report on one line."""
     return json.dumps(to_json(result))
 
 
-def plot(result: 'CheckResult', path: str, max_points: int = 20000) -> None:
+def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
     """Write a PNG: per joint, computed and reference over time, and their difference."""
     import matplotlib
     matplotlib.use('Agg')
@@ -123,7 +120,7 @@ def plot(result: 'CheckResult', path: str, max_points: int = 20000) -> None:
     plt.close(fig)
 
 
-def write_output_bag(reader: BagReader, result: 'CheckResult', path: str,
+def write_output_bag(reader: BagReader, result: CheckResult, path: str,
                      topic: str = '/computed_torques') -> None:
     """
     Copy the bag's messages into a new MCAP bag and add `topic` (sensor_msgs/JointState).

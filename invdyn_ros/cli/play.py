@@ -1,0 +1,55 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""invdyn_play: the command line of the bag player (exit 0 done or stopped, 2 bad bag)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Optional, Sequence
+
+from invdyn_ros.bag.play import play
+from invdyn_ros.errors import BagError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the command line parser of invdyn_play."""
+    p = argparse.ArgumentParser(prog='invdyn_play', description='Publish the messages of a '
+                                'rosbag2 (MCAP or sqlite3) or ROS 1 bag at their recorded timing.')
+    p.add_argument('bag', help='rosbag2 directory, .mcap file or ROS 1 .bag file')
+    p.add_argument('-r', '--rate', type=float, default=1.0,
+                   help='playback speed factor (default 1.0 = recorded timing)')
+    p.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these topics')
+    p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                   help='skip the first S seconds of the bag')
+    p.add_argument('-l', '--loop', action='store_true', help='play again and again until stopped')
+    p.add_argument('--qos-reliability', choices=('reliable', 'best_effort'),
+                   help='reliability of every publisher (default: reliable)')
+    p.add_argument('--qos-profile-overrides-path', metavar='FILE',
+                   help='YAML {topic: {reliability, durability, history, depth}} as for '
+                   'ros2 bag play')
+    p.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='S',
+                   help='wait up to S seconds until every played topic has a subscriber')
+    p.add_argument('--quiet', action='store_true', help='no progress line')
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Command line entry point; return the exit status (0 when done, 2 for a bad bag)."""
+    args = build_parser().parse_args(argv)
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    from invdyn_ros.bag.ros import StopFlag
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    try:
+        play(args, stop)
+    except BagError as err:
+        print(f'invdyn_play: {err}', file=sys.stderr)
+        return 2
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,462 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+RobotModel: an immutable multibody model built once, with the dynamics as methods.
+
+Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N]. The
+dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
+"""
+import threading
+from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
+
+from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform_spatial_inertia
+from invdyn_ros.core.kernels import batch as batch_kernels
+from invdyn_ros.core.kernels import crba
+from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.spatial import inv_T
+from invdyn_ros.errors import DynamicsError, InertiaError, StateError
+import numpy as np
+
+_IDENTITY4 = np.eye(4)
+_F64 = np.dtype(np.float64)
+_ND = np.ndarray
+# numba's fallback 'workqueue' threading layer aborts the process when two threads launch
+# parallel kernels at once; the batch kernels run one at a time (they use every core anyway).
+_BATCH_LOCK = threading.Lock()
+# Below this many states the per-sample kernel is faster than the blocked SIMD one (fixed costs).
+BATCH_KERNEL_MIN = 64
+
+
+class BodyArrays(NamedTuple):
+    """
+    A model's per-body arrays, body k in topological order (parent index < k, −1 = base).
+
+    ``R_home``/``p_home`` give M_{k,parent} = T_{k,parent}(θ_k = 0); ``axis`` is the unit axis in
+    the body frame; ``jtype`` 0 = revolute, 1 = prismatic; θ_k = mul_k q[src_k] + off_k; ``G`` is
+    𝒢_k about the body frame origin; ``T_tip_body`` is M_{tip,tip_body} (identity without a tip).
+    """
+
+    parent: np.ndarray
+    jtype: np.ndarray
+    src: np.ndarray
+    mul: np.ndarray
+    off: np.ndarray
+    axis: np.ndarray
+    R_home: np.ndarray
+    p_home: np.ndarray
+    G: np.ndarray
+    tip_body: int
+    T_tip_body: np.ndarray
+
+
+def _frozen(x: np.ndarray) -> np.ndarray:
+    x = np.array(x)
+    x.setflags(write=False)
+    return x
+
+
+def _as_real(x, name: str) -> np.ndarray:
+    """
+    Return x as a C-contiguous, writeable float64 array, or raise StateError naming it.
+
+    Text, ragged lists and complex numbers are refused. Read-only or strided arrays are copied:
+    numba would compile a kernel specialisation for each such flavour (np.require is slower).
+    """
+    try:
+        arr = np.asarray(x)
+        if arr.dtype is not _F64:
+            if arr.dtype.kind not in 'biuf':
+                raise TypeError(f'dtype {arr.dtype}')
+            arr = arr.astype(np.float64)
+    except (TypeError, ValueError) as err:
+        raise StateError(f'{name} must be an array of real numbers ({err})') from None
+    flags = arr.flags
+    return arr if flags.c_contiguous and flags.writeable else np.array(arr)
+
+
+class RobotModel:
+    """
+    Rigid-body model of a fixed-base kinematic tree, with RNEA-based dynamics.
+
+    Build it with :meth:`from_urdf_string` or :meth:`from_urdf_file`. The model is immutable:
+    :meth:`with_payload` answers a new model. Conventions (the lecture notes'): twists (ω, v) and
+    wrenches (m, f) put the angular part first; ``gravity`` [m/s²] is expressed in the
+    ``base_link`` frame; a tip wrench is the wrench the ``tip_link`` exerts on the environment,
+    expressed in the ``tip_link`` frame and acting at its origin, and adds J_b(q)ᵀ F_tip to τ.
+    """
+
+    def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
+                 tip_link: Optional[str], gravity: Sequence[float],
+                 body_joints: Sequence[str], parent, jtype, src, mul, off, axis, R_home, p_home,
+                 G, link_frames: Dict[str, Tuple[int, np.ndarray]],
+                 payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
+                 G_unloaded=None) -> None:
+        self._robot_name = str(robot_name)
+        self._joint_names = tuple(joint_names)
+        self._base_link = base_link
+        self._tip_link = tip_link
+        self._gravity = _frozen(np.asarray(gravity, dtype=float).reshape(3))
+        self._body_joints = tuple(body_joints)
+        self._link_frames = {name: (int(b), _frozen(T)) for name, (b, T) in link_frames.items()}
+        self._parts = {'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off,
+                       'axis': axis, 'R_home': R_home, 'p_home': p_home}
+        self._G = _frozen(G)
+        self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
+        self._payload = payload
+        # Kernel arguments stay writeable (they are private and never written): numba compiles a
+        # separate specialisation for read-only arrays, and the callers' arrays are writeable.
+        self._fb = dyn.pack_bodies(G=self._G, **self._parts)
+        n = len(self._joint_names)
+        self._shape = (n,)
+        self._zeros = np.zeros(n)
+        self._no_wrench = np.zeros(6)
+        self._no_wrench2 = np.zeros((1, 6))
+        if tip_link is None:
+            self._tip_body, self._T_tip_body = -1, _frozen(_IDENTITY4)
+        else:
+            body, T_body_tip = self._link_frames[tip_link]
+            self._tip_body, self._T_tip_body = body, _frozen(inv_T(T_body_tip))
+        # Kernel contexts: full dynamics, gravity only (no tip), velocity products only.
+        self._ctx = dyn.pack_context(self._gravity, self._tip_body, self._T_tip_body)
+        self._ctx_gravity = dyn.pack_context(self._gravity, -1, _IDENTITY4)
+        self._ctx_inertial = dyn.pack_context(np.zeros(3), -1, _IDENTITY4)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
+                         tip_link: Optional[str] = None,
+                         gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+        """
+        Build a model from URDF text; raise URDFError naming the culprit on bad input.
+
+        ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
+        """
+        from invdyn_ros.description.urdf import model_from_urdf_string
+        return model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
+                                      gravity=gravity)
+
+    @classmethod
+    def from_urdf_file(cls, path, base_link: Optional[str] = None,
+                       tip_link: Optional[str] = None,
+                       gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+        """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
+        from invdyn_ros.description.urdf import read_urdf_file
+        return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
+                                    tip_link=tip_link, gravity=gravity)
+
+    def with_payload(self, mass: float, com: Sequence[float],
+                     inertia: Sequence[float]) -> 'RobotModel':
+        """
+        Return a copy with a rigid load on ``tip_link``; this model is unchanged.
+
+        ``mass`` [kg]; ``com`` (3,) [m] in the tip_link frame; ``inertia`` (6,) = ixx ixy ixz iyy
+        iyz izz [kg m²] about the load's CoM, tip_link axes. A payload replaces any earlier one.
+        """
+        if self._tip_link is None:
+            raise StateError('a payload needs a tip_link, and this model has none')
+        try:
+            mass = float(mass)
+            com = np.asarray(com, dtype=float).reshape(-1)
+            values = np.asarray(inertia, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as err:
+            raise InertiaError(f'payload: mass, com and inertia must be numbers ({err})') from None
+        if com.shape != (3,) or not np.all(np.isfinite(com)):
+            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {com.tolist()}')
+        if values.shape != (6,):
+            raise InertiaError('payload: inertia must be 6 numbers (ixx ixy ixz iyy iyz izz), '
+                               f'got {values.size}')
+        ixx, ixy, ixz, iyy, iyz, izz = values
+        I_com = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        check_inertia(mass, I_com, 'payload: ')
+        G = np.array(self._G_unloaded)
+        if self._tip_body >= 0:
+            G_tip = spatial_inertia_at(mass, com, I_com)
+            G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)
+        return RobotModel(
+            robot_name=self._robot_name, joint_names=self._joint_names,
+            base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
+            body_joints=self._body_joints, link_frames=self._link_frames, G=G,
+            G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
+            **self._parts)
+
+    # ------------------------------------------------------------------ description
+    @property
+    def joint_names(self) -> Tuple[str, ...]:
+        """Return the actuated joints in model (depth-first) order: the order of q, v, a, τ."""
+        return self._joint_names
+
+    @property
+    def nq(self) -> int:
+        """Return the number n of actuated joints."""
+        return len(self._joint_names)
+
+    @property
+    def robot_name(self) -> str:
+        """Return the URDF's robot name."""
+        return self._robot_name
+
+    @property
+    def base_link(self) -> str:
+        """Return the link whose frame is the fixed base {0}."""
+        return self._base_link
+
+    @property
+    def tip_link(self) -> Optional[str]:
+        """Return the link a tip wrench acts on and a payload is fixed to, or None."""
+        return self._tip_link
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Return gravity [m/s²] in the base_link frame (read-only)."""
+        return self._gravity
+
+    @property
+    def link_names(self) -> Tuple[str, ...]:
+        """Return every modelled link, base-fixed ones included."""
+        return tuple(self._link_frames)
+
+    @property
+    def bodies(self) -> BodyArrays:
+        """Return the per-body arrays (read-only), for references such as closed_form."""
+        parts = {k: _frozen(v) for k, v in self._parts.items()}
+        return BodyArrays(G=self._G, tip_body=self._tip_body, T_tip_body=self._T_tip_body,
+                          **parts)
+
+    @property
+    def body_joints(self) -> Tuple[str, ...]:
+        """Return the joint of each body (mimic joints included), in body order."""
+        return self._body_joints
+
+    @property
+    def payload(self) -> Optional[Tuple[float, np.ndarray, np.ndarray]]:
+        """Return (mass, com, I_com) of the payload on tip_link, or None."""
+        return self._payload
+
+    @property
+    def total_mass(self) -> float:
+        """Return the mass [kg] of all that moves (a payload on a moving tip included)."""
+        return float(self._G[:, 3, 3].sum()) if len(self._G) else 0.0
+
+    def summary(self) -> str:
+        """Return one line describing the model, for logs and diagnostics."""
+        mimics = len(self._body_joints) - self.nq
+        return (f"robot '{self._robot_name}': {self.nq} joints"
+                + (f' (+{mimics} mimic)' if mimics else '')
+                + f", base '{self._base_link}', tip '{self._tip_link or '-'}', "
+                f'moving mass {self.total_mass:.3f} kg, gravity {self._gravity.tolist()} m/s²'
+                + (f', payload {self._payload[0]:.3f} kg' if self._payload else ''))
+
+    def __repr__(self) -> str:
+        """Return the summary line."""
+        return f'<RobotModel {self.summary()}>'
+
+    # ------------------------------------------------------------------ argument checks
+    def _state(self, x, name: str, batch: Optional[int] = None) -> np.ndarray:
+        """
+        Return x as a C-contiguous writeable float64 state (see _as_real), checking its shape.
+
+        ``batch`` None: one state (n,) or a batch (N, n); 0: one state only; N: a batch of N.
+        """
+        arr = _as_real(x, name)
+        n = len(self._joint_names)
+        if arr.shape == (n,) and not batch:
+            return arr
+        if arr.ndim == 2 and arr.shape[1] == n and batch != 0 and batch in (None, arr.shape[0]):
+            return arr
+        want = {None: f'({n},) or (N, {n})', 0: f'({n},)'}.get(batch, f'({batch}, {n})')
+        raise StateError(f'{name} has shape {arr.shape}, expected {want}')
+
+    def _wrench(self, tip_wrench, batch: int) -> np.ndarray:
+        if tip_wrench is None:
+            return self._no_wrench if batch == 0 else self._no_wrench2
+        if self._tip_link is None:
+            raise StateError('tip_wrench given, but the model has no tip_link')
+        w = _as_real(tip_wrench, 'tip_wrench')
+        if w.shape == (6,):
+            return w if batch == 0 else w.reshape(1, 6)
+        if batch and w.shape == (batch, 6):
+            return w
+        raise StateError(f'tip_wrench has shape {w.shape}, expected (6,)'
+                         + (f' or ({batch}, 6)' if batch else ''))
+
+    def _fail(self, err: Exception, what: str, **inputs) -> None:
+        """Turn a kernel's exception into one that names the argument (and batch row)."""
+        msg = str(err)
+        if msg == dyn.NONFINITE_INPUT:
+            bad = []
+            for key, x in inputs.items():
+                finite = np.isfinite(x)
+                if not finite.all():
+                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else []
+                    bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
+            raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf') from None
+        if msg == dyn.NOT_POSITIVE_DEFINITE:
+            raise DynamicsError(f'{what}: the mass matrix is not positive definite (a joint '
+                                'moves no mass); forward dynamics has no unique answer') from None
+        if msg == dyn.NONFINITE_OUTPUT:
+            raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too '
+                                'large') from None
+        raise err
+
+    # ------------------------------------------------------------------ dynamics
+    def inverse_dynamics(self, q, v, a, tip_wrench=None) -> np.ndarray:
+        """
+        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip by the recursive Newton–Euler method.
+
+        ``tip_wrench`` is F_tip = (m [N m], f [N]): exerted by tip_link on the environment, in
+        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6).
+        """
+        # The per-message path (one float64 state): no conversion, one compiled call.
+        if (q.__class__ is _ND and v.__class__ is _ND and a.__class__ is _ND
+                and q.dtype is _F64 and v.dtype is _F64 and a.dtype is _F64
+                and q.shape == v.shape == a.shape == self._shape):
+            w = self._no_wrench if tip_wrench is None else self._wrench(tip_wrench, 0)
+            tau = np.empty(self._shape)
+            try:
+                dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
+                return tau
+            except (ValueError, ArithmeticError) as err:
+                self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
+        q = self._state(q, 'q')
+        batch = 0 if q.ndim == 1 else q.shape[0]
+        return self._rnea('inverse_dynamics', self._ctx, q, self._state(v, 'v', batch),
+                          self._state(a, 'a', batch), self._wrench(tip_wrench, batch))
+
+    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v=None, a=None,
+              w=None) -> np.ndarray:
+        """Run the single or batch RNEA kernel on checked arrays; None means zeros."""
+        batch = q.ndim == 2
+        zeros = np.zeros(q.shape) if batch else self._zeros
+        v = zeros if v is None else v
+        a = zeros if a is None else a
+        if w is None:
+            w = self._no_wrench2 if batch else self._no_wrench
+        try:
+            if batch:
+                many = batch_kernels.rnea_batch if len(q) >= BATCH_KERNEL_MIN else dyn.rnea_many
+                with _BATCH_LOCK:
+                    return many(self._fb, ctx, q, v, a, w)
+            tau = np.empty(self._shape)
+            dyn.rnea_one(self._fb, ctx, q, v, a, w, tau)
+            return tau
+        except (ValueError, ArithmeticError) as err:
+            self._fail(err, what, q=q, v=v, a=a, tip_wrench=w)
+
+    def gravity_torques(self, q) -> np.ndarray:
+        """Return g(q) [N m | N], the torques that hold the robot still against gravity."""
+        if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
+            q = self._state(q, 'q')
+        return self._rnea('gravity_torques', self._ctx_gravity, q)
+
+    def coriolis_torques(self, q, v) -> np.ndarray:
+        """Return c(q, v) = τ(q, v, 0) − g(q), the velocity-product (Coriolis) terms."""
+        q = self._state(q, 'q')
+        v = self._state(v, 'v', 0 if q.ndim == 1 else q.shape[0])
+        return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Return the joint-space mass matrix M(q), (n, n) or (N, n, n), by composite bodies."""
+        if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
+            q = self._state(q, 'q')
+        try:
+            if q.ndim == 2:
+                with _BATCH_LOCK:
+                    return crba.crba_many(self._fb, q)
+            return crba.crba_one(self._fb, q)
+        except (ValueError, ArithmeticError) as err:
+            self._fail(err, 'mass_matrix', q=q)
+
+    def forward_dynamics(self, q, v, tau, tip_wrench=None) -> np.ndarray:
+        """Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation."""
+        q = self._state(q, 'q')
+        batch = 0 if q.ndim == 1 else q.shape[0]
+        v = self._state(v, 'v', batch)
+        tau = self._state(tau, 'tau', batch)
+        w = self._wrench(tip_wrench, batch)
+        try:
+            if batch:
+                with _BATCH_LOCK:
+                    return crba.fd_many(self._fb, self._ctx, q, v, tau, w)
+            return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
+        except (ValueError, ArithmeticError) as err:
+            self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the disk cache) every kernel now rather than on first use."""
+        q = np.zeros(self._shape)
+        Q = np.zeros((2,) + self._shape)
+        self.inverse_dynamics(q, q, q)
+        self.inverse_dynamics(Q, Q, Q)
+        big = np.zeros((BATCH_KERNEL_MIN,) + self._shape)
+        self.inverse_dynamics(big, big, big)
+        self.mass_matrix(q)
+        self.mass_matrix(Q)
+        for args in ((q, q, q), (Q, Q, Q)):
+            try:
+                self.forward_dynamics(*args)
+            except DynamicsError:
+                pass  # a robot with a massless joint has no forward dynamics; still compiled
+        moving = next(name for name, (body, _) in self._link_frames.items() if body >= 0)
+        self.frame_transform(q, moving)
+        self._poses(Q, moving)
+
+    # ------------------------------------------------------------------ kinematics
+    def _frame(self, link: str) -> Tuple[int, np.ndarray]:
+        try:
+            return self._link_frames[link]
+        except KeyError:
+            raise StateError(f"unknown link '{link}': not a link of the model") from None
+
+    def _poses(self, q: np.ndarray, link: str) -> np.ndarray:
+        """Return T_base_link (N, 4, 4) for checked states q (N, n)."""
+        body, T_body_link = self._frame(link)
+        if body < 0:
+            return np.broadcast_to(T_body_link, (q.shape[0], 4, 4))
+        if q.shape[0] == 1:  # the node's per-message case: no thread pool
+            return (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+        with _BATCH_LOCK:
+            return dyn.fk_many(self._fb, q, body) @ T_body_link
+
+    def frame_transform(self, q, link: str) -> np.ndarray:
+        """Return T_base_link (4x4) at the joint positions q (n,): link pose in the base frame."""
+        self._frame(link)
+        q = self._state(q, 'q', 0)
+        if not np.all(np.isfinite(q)):
+            raise StateError('frame_transform: q contains NaN or inf')
+        return np.array(self._poses(q[None, :], link)[0])
+
+    def wrench_to_tip(self, q, wrench, frame: str) -> np.ndarray:
+        """
+        Re-express a wrench (m, f) given in link ``frame`` (at its origin) in the tip frame.
+
+        Uses ℱ_tip = [Ad_T_frame_tip]ᵀ ℱ_frame = (Rᵀ(m − p × f), Rᵀf) with (R, p) = T_frame_tip
+        at joint positions q; q (n,) or (N, n) with wrench (6,) or (N, 6).
+        """
+        if self._tip_link is None:
+            raise StateError('wrench_to_tip: the model has no tip_link')
+        self._frame(frame)
+        q = self._state(q, 'q')
+        if not np.all(np.isfinite(q)):
+            raise StateError('wrench_to_tip: q contains NaN or inf')
+        single = q.ndim == 1
+        Q = q[None, :] if single else q
+        w = _as_real(wrench, 'wrench')
+        if w.shape != (6,) and (single or w.shape != (Q.shape[0], 6)):
+            raise StateError(f'wrench has shape {w.shape}, expected (6,)'
+                             + ('' if single else f' or ({Q.shape[0]}, 6)'))
+        if not np.all(np.isfinite(w)):
+            raise StateError('wrench_to_tip: wrench contains NaN or inf')
+        T_base_frame, T_base_tip = self._poses(Q, frame), self._poses(Q, self._tip_link)
+        if single:  # per message in the node: small-array numpy only (einsum/cross cost more)
+            R_f, R_t = T_base_frame[0, :3, :3], T_base_tip[0, :3, :3]
+            R = R_f.T @ R_t
+            p = R_f.T @ (T_base_tip[0, :3, 3] - T_base_frame[0, :3, 3])
+            m, f = w[:3], w[3:]
+            moment = m - np.array([p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2],
+                                   p[0] * f[1] - p[1] * f[0]])
+            return np.concatenate((R.T @ moment, R.T @ f))
+        W = np.broadcast_to(w, (Q.shape[0], 6))
+        T = np.linalg.inv(T_base_frame) @ T_base_tip
+        R, p = T[:, :3, :3], T[:, :3, 3]
+        m, f = W[:, :3], W[:, 3:]
+        return np.concatenate([np.einsum('nji,nj->ni', R, m - np.cross(p, f)),
+                               np.einsum('nji,nj->ni', R, f)], axis=1)

@@ -1,0 +1,224 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node's settings without rclpy: every parameter's default, range and meaning, and validation.
+
+:data:`PARAMETERS` is the one table of the node's parameters (the node builds its descriptors
+from it, the bag check takes its defaults from it) and :func:`validate` turns a full set of
+values into a frozen :class:`Settings` or answers the reason it cannot. Units are SI: gravity
+[m/s²] in the ``base_link`` frame, timeouts [s], payload mass [kg], CoM [m] in the ``tip_link``
+frame, inertia [kg m²] about the CoM in ``tip_link`` axes.
+"""
+from dataclasses import dataclass
+import math
+import re
+from typing import Any, Dict, Mapping, NamedTuple, Optional, Tuple, Union
+
+from invdyn_ros.core.inertia import check_inertia
+from invdyn_ros.errors import InertiaError
+import numpy as np
+
+MAX_TIMEOUT = 60.0
+"""Largest input timeout [s]: beyond it an input would never count as stale in practice."""
+MAX_PAYLOAD_MASS = 1000.0
+"""Largest payload [kg]: a guard against unit slips (grams typed as kilograms)."""
+MAX_PAYLOAD_COM = 10.0
+"""Largest |component| of the payload CoM [m] from the tip_link origin."""
+MAX_PAYLOAD_INERTIA = 1e6
+"""Largest |component| of the payload inertia [kg m²]."""
+
+Payload = Tuple[float, Tuple[float, float, float], Tuple[float, ...]]
+"""(mass [kg], com (3,) [m] in tip_link, inertia (6,) ixx ixy ixz iyy iyz izz [kg m²])."""
+
+RUNTIME = frozenset({'robot_description', 'acceleration_timeout', 'wrench_timeout',
+                     'payload.mass', 'payload.com', 'payload.inertia'})
+"""The parameters that may change while the node runs; the others are declared read-only."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A validated parameter set; ``None`` stands for an empty (default) link name."""
+
+    robot_description: str
+    base_link: Optional[str]
+    tip_link: Optional[str]
+    gravity: Tuple[float, float, float]
+    joints: Tuple[str, ...]
+    effort_command_topic: str
+    acceleration_timeout: float
+    wrench_timeout: float
+    payload: Optional[Payload]
+
+
+class Spec(NamedTuple):
+    """One parameter: its default (None: unset), type, meaning and bounds."""
+
+    default: Any
+    kind: str
+    """One of 'string', 'double', 'double_array', 'string_array'."""
+    description: str
+    fp_range: Optional[Tuple[float, float]] = None
+    constraints: str = ''
+
+
+_TIMEOUT = (0.0, MAX_TIMEOUT)
+
+# `joints` has no default value: unset means the model's order.
+PARAMETERS: Dict[str, Spec] = {
+    'robot_description': Spec(
+        '', 'string',
+        'URDF text of the robot. Empty: wait for the robot_description topic (std_msgs/String, '
+        'transient local). A new value is built off the torque path and swapped in; one that '
+        'does not load is refused and the running model stays.'),
+    'base_link': Spec(
+        '', 'string',
+        'Link whose frame is the fixed base: gravity is expressed in it and only the subtree '
+        'below it is modelled. Empty: the URDF root link.'),
+    'tip_link': Spec(
+        '', 'string',
+        'Link the tip wrench acts on and the payload is fixed to. Empty: none (tip_wrench '
+        'messages are then refused).'),
+    'gravity': Spec(
+        [0.0, 0.0, -9.81], 'double_array',
+        'Gravitational acceleration [m/s^2] in the base_link frame.',
+        constraints='3 finite numbers'),
+    'joints': Spec(
+        None, 'string_array',
+        'Order of the joints in the outputs (feedforward_torques, effort commands); every name '
+        'must be a model joint. Unset or empty: the model joint order.',
+        constraints='no duplicates'),
+    'effort_command_topic': Spec(
+        '', 'string',
+        'When set, also publish the torques as std_msgs/Float64MultiArray on this topic in '
+        '`joints` order, e.g. /effort_controller/commands of a JointGroupEffortController.'),
+    'acceleration_timeout': Spec(
+        0.1, 'double',
+        'Desired accelerations older than this [s] count as absent (zero).', fp_range=_TIMEOUT),
+    'wrench_timeout': Spec(
+        0.1, 'double',
+        'A tip wrench older than this [s] counts as absent (zero).', fp_range=_TIMEOUT),
+    'payload.mass': Spec(
+        0.0, 'double',
+        'Mass [kg] of a load rigidly attached to tip_link; 0 with zero inertia: no payload.',
+        fp_range=(0.0, MAX_PAYLOAD_MASS)),
+    'payload.com': Spec(
+        [0.0, 0.0, 0.0], 'double_array',
+        'Centre of mass [m] of the payload in the tip_link frame.',
+        constraints=f'3 finite numbers, each within +-{MAX_PAYLOAD_COM:g} m'),
+    'payload.inertia': Spec(
+        [0.0] * 6, 'double_array',
+        'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes.',
+        constraints=f'6 finite numbers within +-{MAX_PAYLOAD_INERTIA:g}, symmetric positive '
+                    'semi-definite'),
+}
+DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
+"""Each parameter's default value (None for ``joints``: the model's order)."""
+
+_TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*|\{[A-Za-z_][A-Za-z0-9_]*\}')
+
+
+def topic_name_problem(name: str) -> str:
+    """Return why ``name`` is not a valid ROS 2 topic name (relative, absolute or ~), or ''."""
+    if not name:
+        return 'it is empty'
+    body = name[1:] if name[0] == '/' else name
+    if name[0] == '~':
+        body = name[2:] if name.startswith('~/') else name[1:]
+    if name.endswith('/') and name != '/':
+        return 'it ends with /'
+    for token in body.split('/') if body else ():
+        if not token:
+            return 'it has an empty token (//)'
+        if not _TOKEN.fullmatch(token):
+            return (f'token {token!r} must be letters, digits and _, and not start with a '
+                    'digit')
+    return ''
+
+
+def _floats(value: Any, n: int, name: str) -> Union[Tuple[float, ...], str]:
+    try:
+        out = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        return f'{name} must be {n} numbers, got {value!r}'
+    if len(out) != n:
+        return f'{name} must have {n} values, got {len(out)}'
+    if not all(math.isfinite(x) for x in out):
+        return f'{name} must be finite, got {list(out)}'
+    return out
+
+
+def _timeout(value: Any, name: str) -> Union[float, str]:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        return f'{name} must be a number of seconds, got {value!r}'
+    if not 0.0 <= out <= MAX_TIMEOUT:
+        return f'{name} must be in [0, {MAX_TIMEOUT:g}] s, got {out:g}'
+    return out
+
+
+def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Payload], str]:
+    com = _floats(values['payload.com'], 3, 'payload.com')
+    inertia = _floats(values['payload.inertia'], 6, 'payload.inertia')
+    for checked in (com, inertia):
+        if isinstance(checked, str):
+            return checked
+    # Finite but absurd numbers would overflow in the model instead of being refused here.
+    if max(abs(x) for x in com) > MAX_PAYLOAD_COM:
+        return (f'payload.com must be within {MAX_PAYLOAD_COM:g} m of the tip_link origin in '
+                f'each axis, got {list(com)}')
+    if max(abs(x) for x in inertia) > MAX_PAYLOAD_INERTIA:
+        return (f'payload.inertia components must be in the range [-{MAX_PAYLOAD_INERTIA:g}, '
+                f'{MAX_PAYLOAD_INERTIA:g}] kg m^2, got {list(inertia)}')
+    mass = float(values['payload.mass'])
+    if not (math.isfinite(mass) and 0.0 <= mass <= MAX_PAYLOAD_MASS):
+        return f'payload.mass must be in [0, {MAX_PAYLOAD_MASS:g}] kg, got {mass:g}'
+    if mass == 0.0 and not any(inertia):
+        return None
+    ixx, ixy, ixz, iyy, iyz, izz = inertia
+    try:
+        check_inertia(mass, np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]),
+                      'payload: ')
+    except InertiaError as err:
+        return str(err)
+    if tip is None:
+        return 'a payload needs tip_link, and tip_link is empty'
+    return mass, com, inertia
+
+
+def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
+    """
+    Check a full set of parameter values; answer :class:`Settings` or the reason they fail.
+
+    Only what needs no robot model is checked here; that the links and ``joints`` exist in the
+    URDF is checked when the model is built (:func:`invdyn_ros.live.feedforward.load`).
+    """
+    text = values['robot_description']
+    if not isinstance(text, str):
+        return 'robot_description must be a string'
+    base = values['base_link'] or None
+    tip = values['tip_link'] or None
+    gravity = _floats(values['gravity'], 3, 'gravity')
+    if isinstance(gravity, str):
+        return gravity
+    joints = tuple(values['joints'] or ())
+    if any(not j for j in joints):
+        return 'joints must not contain an empty name'
+    dup = sorted({j for j in joints if joints.count(j) > 1})
+    if dup:
+        return f'joints lists {", ".join(dup)} more than once'
+    topic = values['effort_command_topic'] or ''
+    if topic:
+        problem = topic_name_problem(topic)
+        if problem:
+            return f'effort_command_topic {topic!r} is not a valid topic name: {problem}'
+    timeouts = [_timeout(values[k], k) for k in ('acceleration_timeout', 'wrench_timeout')]
+    for checked in timeouts:
+        if isinstance(checked, str):
+            return checked
+    payload = _payload(values, tip)
+    if isinstance(payload, str):
+        return payload
+    return Settings(robot_description=text, base_link=base, tip_link=tip, gravity=gravity,
+                    joints=joints, effort_command_topic=topic,
+                    acceleration_timeout=timeouts[0], wrench_timeout=timeouts[1],
+                    payload=payload)

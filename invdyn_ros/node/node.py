@@ -1,0 +1,401 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node: feed-forward joint torques from JointState, desired accelerations and a tip wrench.
+
+For every accepted ``joint_states`` message the node publishes, in its callback,
+τ = M(θ)θ̈_d + c(θ, θ̇) + g(θ) + J_tipᵀ F_tip on ``feedforward_torques`` (sensor_msgs/JointState,
+``effort`` in ``joints`` order, the input's stamp), θ̈_d and F_tip being zero when absent or
+older than their timeouts. Model (re)builds and parameter changes run on a worker thread (see
+:class:`invdyn_ros.executor.HotPathExecutor`), so they never block a torque.
+"""
+import dataclasses
+import sys
+import threading
+import time
+from typing import List, Optional, Tuple
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from invdyn_ros.errors import DynamicsError, StateError
+from invdyn_ros.live import feedforward
+from invdyn_ros.live import settings as settings_mod
+from invdyn_ros.live.feedforward import Config, Refusal
+from invdyn_ros.node import params
+from invdyn_ros.node.diagnostics import Activity
+from invdyn_ros.node.executor import HotPathExecutor
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from trajectory_msgs.msg import JointTrajectory
+
+NODE_NAME = 'inverse_dynamics'
+WARN_PERIOD = 1.0
+"""Seconds between two warnings about the same kind of refused message."""
+DIAGNOSTICS_PERIOD = 1.0
+"""Seconds between two /diagnostics messages."""
+
+
+class StartupError(RuntimeError):
+    """The node cannot start: bad parameters or a robot_description that does not load."""
+
+
+class InverseDynamicsNode(Node):
+    """The ``inverse_dynamics`` node; raises StartupError if it cannot start."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        try:
+            self._setup()
+        except BaseException as err:  # a signal may also end the context during set-up
+            if isinstance(err, StartupError):
+                self.get_logger().fatal(str(err))  # the node's own logger: namespaced
+            self.destroy_node()
+            raise
+
+    # ------------------------------------------------------------------ set-up
+    def _check_context(self) -> None:
+        # A SIGINT/SIGTERM during the slow steps (model build, kernel warm-up) shuts the
+        # context down without raising here: leave as a shutdown, not as a failed start.
+        if not self.context.ok():
+            raise ExternalShutdownException()
+
+    def _setup(self) -> None:
+        try:
+            params.declare(self)
+        except ParameterException as err:
+            raise StartupError(f'bad parameter: {err}') from None
+        self._values = params.read(self)
+        settings = settings_mod.validate(self._values)
+        if isinstance(settings, str):
+            raise StartupError(f'bad parameter: {settings}')
+        self._settings = settings
+        self._config: Optional[Config] = None
+        self._pending = None
+        self._out: Tuple = (None,) * 5
+        self._acc = None  # (receipt time [s], base model, a (n,))
+        self._wrench = None  # (receipt time [s], base model, frame or None, (m, f))
+        self.activity = Activity(WARN_PERIOD)
+        if settings.robot_description:
+            cfg = feedforward.load(settings)
+            self._check_context()
+            if isinstance(cfg, str):
+                raise StartupError(f'robot_description parameter does not load: {cfg}')
+            self._install(cfg, 'the robot_description parameter')
+
+        self.hot_group = MutuallyExclusiveCallbackGroup()
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        # rclpy's executor rebuilds its wait set in Python on every turn, at a cost per entity:
+        # the QoS-event handlers (one waitable each) are kept only on joint_states, where an
+        # incompatible publisher is the likely mistake, and diagnostics run on a thread.
+        quiet_pub = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
+        quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
+                     'callback_group': self.hot_group}
+        self._pub = self.create_publisher(JointState, 'feedforward_torques', qos, **quiet_pub)
+        self._cmd_pub = None
+        if settings.effort_command_topic:
+            self._cmd_pub = self.create_publisher(
+                Float64MultiArray, settings.effort_command_topic, qos, **quiet_pub)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos,
+                                 callback_group=self.hot_group)
+        self.create_subscription(JointTrajectory, 'desired_accelerations', self._on_accel, qos,
+                                 **quiet_sub)
+        self.create_subscription(WrenchStamped, 'tip_wrench', self._on_wrench, qos, **quiet_sub)
+        # Following the topic is decided once: a node started with a description never
+        # switches to whatever robot_state_publisher happens to latch.
+        self._follows_topic = not settings.robot_description
+        if self._follows_topic:
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.create_subscription(String, 'robot_description', self._on_description, latched)
+            feedforward.warm_up()
+            self._check_context()
+            self.get_logger().info('robot_description parameter empty: waiting for the '
+                                   'robot_description topic')
+        self._diag_stop = threading.Event()
+        self._diag_thread = threading.Thread(target=self._diagnostics_loop, daemon=True,
+                                             name='invdyn_diagnostics')
+        self._diag_thread.start()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._post_set_parameters)
+
+    @property
+    def config(self) -> Optional[Config]:
+        """Return the configuration the torque path uses now (None before a model)."""
+        return self._config
+
+    def _install(self, cfg: Config, source: str) -> None:
+        self._config = cfg  # one reference: the torque path sees the old or the new, whole
+        self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
+                               f'{", ".join(cfg.joints)}')
+
+    # ------------------------------------------------------------------ refusals
+    def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
+        suppressed = self.activity.refuse(f'{topic}/{key}', time.monotonic())
+        if suppressed is None:
+            return
+        more = f' ({suppressed} more since the last warning)' if suppressed else ''
+        log = self.get_logger().error if error else self.get_logger().warning
+        log(f'refused a {topic} message ({key}): {detail}{more}')
+
+    # ------------------------------------------------------------------ the torque path
+    def _on_joint_state(self, msg: JointState) -> None:
+        self.activity.counts['joint_states'] += 1
+        now = time.monotonic()
+        self.activity.last['joint_states'] = now
+        cfg = self._config
+        if cfg is None:
+            self._reject('joint_states', 'no_model', 'no robot model yet (waiting for '
+                         'robot_description)')
+            return
+        names = msg.name
+        key = tuple(names)
+        plan = cfg.js_plans.get(key)
+        if plan is None:
+            plan = feedforward.joint_state_plan(cfg, key)
+        if plan.__class__ is Refusal:
+            self._reject('joint_states', plan.key, plan.detail)
+            return
+        pos, vel = msg.position, msg.velocity
+        n = len(names)
+        if len(pos) != n or len(vel) not in (0, n):
+            self._reject('joint_states', 'length_mismatch', f'{n} names, {len(pos)} positions, '
+                         f'{len(vel)} velocities')
+            return
+        q, v = cfg.q, cfg.v
+        np.frombuffer(pos, dtype=np.float64).take(plan, out=q)
+        if len(vel):
+            np.frombuffer(vel, dtype=np.float64).take(plan, out=v)
+        else:
+            v.fill(0.0)
+        settings = cfg.settings
+        acc = self._acc
+        a = cfg.a_zero
+        if (acc is not None and acc[1] is cfg.base_model
+                and now - acc[0] <= settings.acceleration_timeout):
+            a = acc[2]
+        wr = self._wrench
+        try:
+            w = None
+            if (wr is not None and wr[1] is cfg.base_model
+                    and now - wr[0] <= settings.wrench_timeout):
+                w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
+                if w is None:
+                    return
+            tau = cfg.model.inverse_dynamics(q, v, a, w)
+        except StateError:
+            self._reject('joint_states', 'nonfinite', feedforward.nonfinite_joints(
+                names, plan, q, v))
+            return
+        except DynamicsError as err:
+            self._reject('joint_states', 'overflow', str(err))
+            return
+        out_cfg, out, out_view, cmd, cmd_view = self._out
+        if out_cfg is not cfg:
+            out_cfg, out, out_view, cmd, cmd_view = self._out = self._output_messages(cfg)
+        tau.take(cfg.out_index, out=out_view)
+        out.header.stamp = msg.header.stamp
+        self._pub.publish(out)
+        if cmd is not None:
+            cmd_view[:] = out_view
+            self._cmd_pub.publish(cmd)
+        self.activity.counts['feedforward_torques'] += 1
+
+    def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
+                       w: np.ndarray) -> Optional[np.ndarray]:
+        # A wrench accepted in another frame is re-expressed at the current θ; should that
+        # overflow, the fault is the wrench's, and numpy must not print warnings at 1 kHz.
+        with np.errstate(all='ignore'):
+            w_tip = cfg.model.wrench_to_tip(q, w, frame)
+        if np.isfinite(w_tip).all():
+            return w_tip
+        self._reject('tip_wrench', 'overflow', f'the wrench in {frame} re-expressed at the tip '
+                     'is not finite; the joint state is not answered')
+        return None
+
+    def _output_messages(self, cfg: Config) -> Tuple:
+        # Reused messages: the torque path writes into their own array.array through a numpy
+        # view, and publish() serialises a copy, so no message is built per JointState.
+        n = len(cfg.joints)
+        out = JointState(name=list(cfg.joints), effort=[0.0] * n)
+        out_view = np.frombuffer(out.effort, dtype=np.float64)
+        cmd = cmd_view = None
+        if self._cmd_pub is not None:
+            cmd = Float64MultiArray(data=[0.0] * n)
+            cmd.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
+            cmd_view = np.frombuffer(cmd.data, dtype=np.float64)
+        return cfg, out, out_view, cmd, cmd_view
+
+    def _accept(self, topic: str, parse, msg):
+        """Return (receipt time, config, parsed input), or None for a refused (counted) one."""
+        cfg = self._config
+        if cfg is None:
+            self._reject(topic, 'no_model', 'no robot model yet')
+            return None
+        got = parse(cfg, msg)
+        if got.__class__ is Refusal:
+            self._reject(topic, got.key, got.detail)
+            return None
+        now = time.monotonic()
+        self.activity.last[topic] = now
+        self.activity.counts[topic] += 1
+        return now, cfg, got
+
+    def _on_accel(self, msg: JointTrajectory) -> None:
+        held = self._accept('desired_accelerations', feedforward.accelerations, msg)
+        if held is not None:
+            now, cfg, a = held
+            self._acc = (now, cfg.base_model, a)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        held = self._accept('tip_wrench', feedforward.wrench, msg)
+        if held is not None:
+            now, cfg, got = held
+            self._wrench = (now, cfg.base_model, got[0], got[1])
+
+    # ------------------------------------------------------------------ model reloads (worker)
+    def _on_description(self, msg: String) -> None:
+        self.activity.counts['robot_description'] += 1
+        if self._settings.robot_description:
+            self.get_logger().info('robot_description topic ignored: the parameter is set')
+            return
+        cur = self._config
+        if cur is not None and msg.data == cur.settings.robot_description:
+            return
+        cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data))
+        if isinstance(cfg, str):
+            kept = 'the running model stays' if cur else 'still no model'
+            self._reject('robot_description', 'invalid', f'{cfg}; {kept}', error=True)
+            return
+        self._install(cfg, 'the robot_description topic')
+
+    def _on_set_parameters(self, changed: List[Parameter]) -> SetParametersResult:
+        self._pending = None
+        try:
+            return self._check_parameters(changed)
+        except Exception as err:  # noqa: B902 - the service must answer, whatever went wrong
+            self._pending = None
+            reason = f'{type(err).__name__} while checking the parameters: {err}'
+            self.get_logger().error(f'parameter set refused: {reason}')
+            return SetParametersResult(successful=False, reason=reason)
+
+    def _check_parameters(self, changed: List[Parameter]) -> SetParametersResult:
+        values = dict(self._values)
+        ours = [p for p in changed if p.name in values]
+        if not ours:
+            return SetParametersResult(successful=True)
+        for p in ours:
+            values[p.name] = p.value
+        settings = settings_mod.validate(values)
+        if isinstance(settings, str):
+            return SetParametersResult(successful=False, reason=settings)
+        if not self._follows_topic and not settings.robot_description:
+            return SetParametersResult(successful=False, reason=(
+                'robot_description cannot be emptied: this node was started with one '
+                'and does not follow the robot_description topic'))
+        cur = self._config
+        xml = settings.robot_description or (cur.settings.robot_description if cur else '')
+        cfg = None
+        if xml:
+            same = cur is not None and cur.settings.robot_description == xml
+            cfg = feedforward.load(dataclasses.replace(settings, robot_description=xml),
+                                   cur.base_model if same else None)
+            if isinstance(cfg, str):
+                kept = 'the running model stays' if cur else 'still no model'
+                self._reject('robot_description', 'invalid',
+                             f'{cfg}; set through the parameter, refused; {kept}', error=True)
+                return SetParametersResult(successful=False, reason=cfg)
+        self._pending = (values, settings, cfg)
+        return SetParametersResult(successful=True)
+
+    def _post_set_parameters(self, changed: List[Parameter]) -> None:
+        pending, self._pending = self._pending, None
+        if pending is None:
+            return
+        self._values, self._settings, cfg = pending
+        if cfg is not None:
+            self._install(cfg, 'a parameter change (' + ', '.join(p.name for p in changed)
+                          + ')')
+
+    def destroy_node(self) -> None:
+        """Stop the diagnostics thread, then destroy the node."""
+        stop = getattr(self, '_diag_stop', None)
+        if stop is not None:
+            stop.set()
+            self._diag_thread.join()
+        super().destroy_node()
+
+    # ------------------------------------------------------------------ diagnostics (thread)
+    def _diagnostics_loop(self) -> None:
+        while not self._diag_stop.wait(DIAGNOSTICS_PERIOD):
+            try:
+                if self.context.ok():
+                    self._publish_diagnostics()
+                    continue
+                # rclpy's SIGTERM handler can end the context just after the executor checked
+                # it and before it waits, without waking it: wake it, so the node exits.
+                if self.executor is not None:
+                    self.executor.wake()
+                return
+            except Exception as err:  # noqa: B902 - the context may end between two checks
+                if self.context.ok():
+                    self.get_logger().error(f'diagnostics failed: {err!r}')
+
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        status = self.activity.status(self.get_fully_qualified_name(), self._config, now)
+        diag = DiagnosticArray(status=[status])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(diag)
+
+
+def main(args=None) -> int:
+    """Run invdyn_node until SIGINT/SIGTERM; answer 1 if it cannot start, 2 for bad args."""
+    try:
+        rclpy.init(args=args)
+    except Exception as err:  # noqa: B902 - rcl's RCLError is not part of rclpy's API
+        hint = ''
+        if any('robot_description:=' in a for a in (sys.argv if args is None else args)):
+            hint = ('\nA URDF given as -p robot_description:=... must also parse as YAML; pass '
+                    'it in a --params-file, with launch/invdyn.launch.py or on the '
+                    'robot_description topic instead.')
+        print(f'invdyn_node: {err}{hint}', file=sys.stderr)
+        return 2
+    node = executor = None
+    rc = 0
+    try:
+        node = InverseDynamicsNode()
+        executor = HotPathExecutor(node.hot_group, logger_name=node.get_logger().name)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except StartupError:
+        rc = 1  # logged by the node
+    except Exception:  # noqa: B902 - see below
+        # SIGTERM shuts the context down without raising in this thread: whatever rcl raises
+        # afterwards (a publish, a wait set, a create_*) is the shutdown, not a failure.
+        if rclpy.ok():
+            raise
+    finally:
+        try:
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())

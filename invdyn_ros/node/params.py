@@ -1,0 +1,58 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+The parameters of invdyn_node on rclpy: descriptors made from the settings table, declared once.
+
+:func:`declare` puts them on a node and :func:`read` collects their values; validating a set of
+values is the rclpy-free :func:`invdyn_ros.live.settings.validate`.
+"""
+from typing import Any, Dict
+
+from invdyn_ros.live.settings import PARAMETERS, RUNTIME, Spec
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+_TYPES = {
+    'string': ParameterType.PARAMETER_STRING,
+    'double': ParameterType.PARAMETER_DOUBLE,
+    'double_array': ParameterType.PARAMETER_DOUBLE_ARRAY,
+    'string_array': ParameterType.PARAMETER_STRING_ARRAY,
+    'bool': ParameterType.PARAMETER_BOOL,
+}
+
+
+def descriptor(name: str, spec: Spec) -> ParameterDescriptor:
+    """Return the descriptor of parameter ``name``: type, meaning, range, read-only flag."""
+    desc = ParameterDescriptor(description=spec.description, type=_TYPES[spec.kind],
+                               additional_constraints=spec.constraints,
+                               read_only=name not in RUNTIME)
+    if spec.fp_range is not None:
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=spec.fp_range[0], to_value=spec.fp_range[1], step=0.0)]
+    return desc
+
+
+DESCRIPTORS: Dict[str, ParameterDescriptor] = {
+    name: descriptor(name, spec) for name, spec in PARAMETERS.items()}
+
+
+def declare(node: Node) -> None:
+    """Declare every parameter of the settings table on ``node`` (overrides apply)."""
+    for name, spec in PARAMETERS.items():
+        desc = DESCRIPTORS[name]
+        if spec.default is None:
+            node.declare_parameter(name, Parameter.Type(desc.type), desc)
+        else:
+            node.declare_parameter(name, spec.default, desc)
+
+
+def read(node: Node) -> Dict[str, Any]:
+    """Return the current value of each declared parameter (None for an unset one)."""
+    values = {}
+    for name in PARAMETERS:
+        try:
+            values[name] = node.get_parameter(name).value
+        except ParameterUninitializedException:
+            values[name] = None
+    return values

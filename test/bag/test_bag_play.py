@@ -1,0 +1,131 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""invdyn_play into invdyn_record over real DDS (loopback): what goes in comes out."""
+import json
+import signal
+import subprocess
+import sys
+import time
+
+from bagfactory import excitation, make_bag, URDF_DIR, wrenches
+from invdyn_ros import RobotModel
+from invdyn_ros.bag.bagio import BagReader, ros2_typestore
+from invdyn_ros.cli.check import main as check_main
+import pytest
+from tools.procs import finish, ros_env
+
+ARM = (URDF_DIR / 'arm7.urdf').read_text()
+TOPICS = ['/joint_states', '/desired_accelerations', '/tip_wrench', '/robot_description']
+
+
+@pytest.fixture(scope='module')
+def arm_bags(tmp_path_factory):
+    """Return the same 1.5 s arm excitation as MCAP, sqlite3 and ROS 1 bags."""
+    tmp = tmp_path_factory.mktemp('play')
+    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+    traj = excitation(7, duration=1.5, rate=500.0, jitter=0.2, amplitude=0.3)
+    w = wrenches(len(traj.t))
+    return {storage: make_bag(tmp / (f'arm_{storage}' + ('.bag' if storage == 'ros1' else '')),
+                              model, traj, xml=ARM, storage=storage, wrench=w,
+                              wrench_frame='tool0')
+            for storage in ('mcap', 'sqlite3', 'ros1')}
+
+
+def tool(name: str, *args, **kwargs) -> subprocess.Popen:
+    """Start `python -m invdyn_ros.cli.<name> args` on the test's DDS domain."""
+    return subprocess.Popen([sys.executable, '-m', f'invdyn_ros.cli.{name}', *map(str, args)],
+                            env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, **kwargs)
+
+
+def play_into_recorder(bag, out, play_args=(), topics=TOPICS, idle=2.0):
+    """Record `topics` while invdyn_play plays `bag`; return the two (rc, out, err)."""
+    recorder = tool('record', '-o', out, *topics, '--idle-timeout', idle, '--duration', 60)
+    player = tool('play', bag, '--wait-for-subscribers', 20, *play_args)
+    played = finish(player)
+    recorded = finish(recorder)
+    return played, recorded
+
+
+def payloads(bag) -> dict:
+    """
+    Return {topic: [ROS 2 CDR bytes in order]} of a bag, re-serialised by rosbags.
+
+    Serialisers differ only in trailing padding, so messages are compared after one
+    decode/encode round with the same serialiser.
+    """
+    store = ros2_typestore()
+    with BagReader(bag) as reader:
+        out = {}
+        for topic, _, raw in reader.messages():
+            msgtype = reader.topics[topic].msgtype
+            msg = store.deserialize_cdr(reader.cdr(raw, topic), msgtype)
+            out.setdefault(topic, []).append(bytes(store.serialize_cdr(msg, msgtype)))
+        return out
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3', 'ros1'])
+def test_play_all_formats_byte_exact(tmp_path, capsys, arm_bags, storage):
+    """Every message arrives once and unchanged (ROS 1 converted to CDR); latching is kept."""
+    rec = tmp_path / 'rec'
+    (prc, _, perr), (rrc, _, rerr) = play_into_recorder(arm_bags[storage], rec)
+    assert prc == 0, perr
+    assert rrc == 0, rerr
+    assert 'done:' in perr
+    sent, got = payloads(arm_bags[storage]), payloads(rec)
+    assert set(got) == set(TOPICS)
+    for topic in TOPICS:
+        assert got[topic] == sent[topic], f'{topic}: {len(got[topic])} of {len(sent[topic])}'
+    with BagReader(rec) as reader:
+        assert reader.topics['/robot_description'].latched
+        assert not reader.topics['/joint_states'].latched
+    assert check_main([str(rec), '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report['samples'] == len(sent['/joint_states'])
+    assert max(report['max_abs_error']) < 1e-9
+
+
+def test_topics_offset_rate_and_reliability(tmp_path, arm_bags):
+    """--topics, --start-offset (latched description still sent), --rate, best effort QoS."""
+    bag = arm_bags['mcap']
+    rec = tmp_path / 'rec'
+    (prc, _, perr), (rrc, _, rerr) = play_into_recorder(
+        bag, rec, ['--topics', '/joint_states', '/robot_description', '--start-offset', 1.0,
+                   '--rate', 2.0, '--qos-reliability', 'best_effort'],
+        topics=['/joint_states', '/robot_description', '/tip_wrench'])
+    assert prc == 0, perr
+    assert rrc == 0, rerr
+    sent, got = payloads(bag), payloads(rec)
+    assert '/tip_wrench' not in got
+    assert got['/robot_description'] == sent['/robot_description']
+    with BagReader(bag) as reader:
+        start = reader.start_ns + 10 ** 9
+        skipped = sum(1 for _, s, _ in reader.messages(['/joint_states']) if s < start)
+    expected = payloads(bag)['/joint_states'][skipped:]
+    # Best effort over loopback loses nothing in practice, but it is allowed to.
+    assert 0.9 * len(expected) <= len(got['/joint_states']) <= len(expected)
+    assert set(got['/joint_states']) <= set(expected)
+
+
+def test_loop_until_signal(tmp_path, arm_bags):
+    """--loop replays until SIGINT, then exits 0."""
+    rec = tmp_path / 'rec'
+    recorder = tool('record', '-o', rec, '/joint_states', '--duration', 60, '--idle-timeout', 2)
+    player = tool('play', arm_bags['mcap'], '--loop', '--topics', '/joint_states', '--rate', 3,
+                  '--wait-for-subscribers', 20)
+    time.sleep(6.0)  # a pass takes 0.5 s at rate 3: several passes, whatever the start-up time
+    player.send_signal(signal.SIGINT)
+    prc, _, perr = finish(player)
+    rrc, _, rerr = finish(recorder)
+    assert prc == 0, perr
+    assert rrc == 0, rerr
+    once = len(payloads(arm_bags['mcap'])['/joint_states'])
+    assert len(payloads(rec)['/joint_states']) > 2 * once
+    assert 'stopped:' in perr
+
+
+def test_bad_bags_exit_2(tmp_path, arm_bags):
+    """A missing bag or topic: exit 2 naming it, without hanging."""
+    rc, _, err = finish(tool('play', tmp_path / 'missing'))
+    assert rc == 2 and 'missing' in err
+    rc, _, err = finish(tool('play', arm_bags['mcap'], '--topics', '/nope'))
+    assert rc == 2 and '/nope' in err and '/joint_states' in err

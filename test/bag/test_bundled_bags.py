@@ -1,0 +1,161 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+The bags in bags/: offline checks in both acceleration modes, and a live replay into invdyn_node.
+
+The replay compares the node's answers now with the /feedforward_torques recorded when the bag
+was made (regression) and with Pinocchio's /reference_torques (correctness).
+"""
+import json
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+from invdyn_ros.bag.align import match_equal
+from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.compare import compare, efforts, EffortSeries
+from invdyn_ros.bag.explain import judge
+from invdyn_ros.cli.check import main as check_main
+import numpy as np
+import pytest
+from tools.demo import first_joint_state, Probe
+from tools.procs import finish, ros_env
+
+BAGS_DIR = Path(__file__).resolve().parents[2] / 'bags'
+BAGS = sorted(p for p in BAGS_DIR.iterdir() if (p / 'metadata.yaml').is_file())
+INPUTS = ['/robot_description', '/joint_states', '/desired_accelerations', '/tip_wrench']
+
+
+def test_bags_are_bundled():
+    """At least the two issue bags are there, each at most 5 MB."""
+    names = {p.name for p in BAGS}
+    assert {'arm7_excitation', 'hand_tree_mimic'} <= names, names
+    for bag in BAGS:
+        assert sum(f.stat().st_size for f in bag.iterdir()) <= 5e6, bag
+
+
+def check_json(capsys, *argv) -> dict:
+    """Run invdyn_check --json in-process and return its report (exit status must be 0)."""
+    rc = check_main([*map(str, argv), '--json'])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    return json.loads(out.out)
+
+
+@pytest.mark.parametrize('bag', BAGS, ids=[p.name for p in BAGS])
+def test_offline_check_both_modes(bag, capsys):
+    """Against Pinocchio: round-off with the acceleration topic, small with the estimate."""
+    exact = check_json(capsys, bag, '--reference-topic', '/reference_torques')
+    assert exact['acceleration'].startswith('/desired_accelerations')
+    ref = np.array(exact['reference_rms'])
+    assert np.all(np.array(exact['max_abs_error']) <= 1e-8 * np.maximum(1.0, ref))
+    estimated = check_json(capsys, bag, '--reference-topic', '/reference_torques',
+                           '--accel-source', 'estimate')
+    assert estimated['acceleration'].startswith('estimated')
+    assert estimated['samples'] == exact['samples']
+    rel = np.array(estimated['rms_error']) / np.maximum(ref, 1e-3)
+    assert np.all(rel < 0.02), rel
+    # Against the node's recorded answers: mispaired ones differ (test below judges them).
+    live = check_json(capsys, bag, '--reference-topic', '/feedforward_torques')
+    assert live['samples'] >= 0.98 * exact['samples']
+
+
+def _tip_link(bag: Path) -> str:
+    with BagReader(bag) as reader:
+        if '/tip_wrench' not in reader.topics:
+            return ''
+        raw = next(r for _, _, r in reader.messages(['/tip_wrench']))
+        return reader.deserialize(raw, '/tip_wrench').header.frame_id
+
+
+def _start(args) -> subprocess.Popen:
+    return subprocess.Popen(args, env=ros_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _end(proc: subprocess.Popen, timeout: float = 60.0, interrupt: bool = False) -> tuple:
+    """Return (status, output) of a child started by _start (stderr merged into stdout)."""
+    return finish(proc, timeout, interrupt)[:2]
+
+
+def _play(bag: Path, *topics: str) -> None:
+    rc, out = _end(_start([sys.executable, '-m', 'invdyn_ros.cli.play', str(bag), '--topics',
+                           *topics, '--wait-for-subscribers', '30', '--quiet']), 120)
+    assert rc == 0, out
+
+
+@pytest.mark.parametrize('bag', BAGS, ids=[p.name for p in BAGS])
+def test_bag_answers_are_right_or_mispaired(bag):
+    """The recorded node answers are the dynamics of the bag's inputs (see explain.py)."""
+    verdict = judge(bag)
+    assert not verdict.wrong.size, verdict.line()
+    assert verdict.answered >= 0.98 * verdict.states, verdict.line()
+
+
+@pytest.mark.parametrize('bag', BAGS, ids=[p.name for p in BAGS])
+def test_replay_into_live_node(bag, tmp_path):
+    """
+    invdyn_play -> invdyn_node -> invdyn_record, then the answers are judged.
+
+    Regression: answers now equal those recorded in the bag wherever both are right.
+    Correctness: right answers equal Pinocchio's /reference_torques. invdyn_node pairs inputs
+    by arrival, so a few answers are mispaired (computed with a neighbouring sample's
+    acceleration or wrench, see invdyn_ros/bag/explain.py); none may be wrong.
+    """
+    with BagReader(bag) as reader:
+        inputs = [t for t in INPUTS[1:] if t in reader.topics]
+    tip = _tip_link(bag)
+    node = _start([sys.executable, '-m', 'invdyn_ros.node.node']
+                  + (['--ros-args', '-p', f'tip_link:={tip}'] if tip else []))
+    rec = tmp_path / 'answers'
+    recorder = None
+    try:
+        _play(bag, '/robot_description')
+        with Probe() as probe:
+            assert probe.wait_for_answer(first_joint_state(bag), 60.0), 'node never answered'
+            recorder = _start([sys.executable, '-m', 'invdyn_ros.cli.record', '-o', str(rec),
+                               '/feedforward_torques', '--idle-timeout', '3', '--duration',
+                               '120'])
+            assert probe.wait_for_subscribers({'/feedforward_torques': 1}, 30.0)
+        _play(bag, *inputs)
+        rc, out = _end(recorder, 60)
+        assert rc == 0, out
+    finally:
+        if recorder is not None:
+            _end(recorder, 10, interrupt=True)
+        node_rc, node_out = _end(node, 20, interrupt=True)
+    verdict = judge(bag, answers_bag=rec)
+    print(f'{bag.name} replayed: {verdict.line()}')
+    assert not verdict.wrong.size, verdict.line()
+    # Dropped and mispaired answers grow when the node is starved of CPU (bags/README.md); the
+    # bounds only catch a node that stops working, the exact counts are printed above.
+    assert verdict.answered >= 0.8 * verdict.states, verdict.line()
+    assert verdict.mispaired.size <= 0.2 * verdict.answered, verdict.line()
+    answers = efforts(rec, '/feedforward_torques')
+    recorded = efforts(bag, '/feedforward_torques', answers.joint_names)
+    reference = efforts(bag, '/reference_torques', answers.joint_names)
+    scale = max(1.0, float(np.abs(reference.effort).max()))
+    right_now = _right(answers, reference, scale)
+    right_then = _right(recorded, reference, scale)
+    both = EffortSeries(right_now.stamp_ns[np.isin(right_now.stamp_ns, right_then.stamp_ns)],
+                        answers.joint_names, None)
+    assert both.stamp_ns.size >= 0.6 * len(reference.stamp_ns)
+    regression = compare(_subset(right_now, both.stamp_ns), right_then)
+    assert float(regression.max_abs.max()) <= 1e-9 * scale, regression.line()
+    assert right_now.stamp_ns.size >= verdict.right
+    assert node_rc in (0, -signal.SIGINT), node_out
+
+
+def _right(series: EffortSeries, reference: EffortSeries, scale: float) -> EffortSeries:
+    """Keep the answers that equal Pinocchio's reference torques (1e-8 of the largest)."""
+    idx = match_equal(reference.stamp_ns, series.stamp_ns)
+    have = idx >= 0
+    err = np.full(series.stamp_ns.shape, np.inf)
+    err[have] = np.abs(series.effort[have] - reference.effort[idx[have]]).max(axis=1)
+    keep = err <= 1e-8 * scale
+    return EffortSeries(series.stamp_ns[keep], series.joint_names, series.effort[keep])
+
+
+def _subset(series: EffortSeries, stamps: np.ndarray) -> EffortSeries:
+    keep = np.isin(series.stamp_ns, stamps)
+    return EffortSeries(series.stamp_ns[keep], series.joint_names, series.effort[keep])

@@ -1,0 +1,186 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""invdyn_node in-process over real DDS: its torques against the core and against Pinocchio."""
+from diagnostic_msgs.msg import DiagnosticStatus
+from invdyn_ros import RobotModel
+from node_harness import ARM, Harness, overrides, trajectory, wrench_msg
+import numpy as np
+import pinocchio as pin
+import pytest
+from tools.pin_oracle import assert_close, PinOracle, random_states
+
+TIP = 'tool0'
+EXTRA = ('gripper_finger_joint', 'wheel_left_joint')
+
+
+@pytest.fixture(scope='module')
+def arm(module_context):
+    """Yield a harness around a node for arm7 with tip tool0 and the default timeouts."""
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP))
+    yield h
+    h.close()
+
+
+@pytest.fixture(scope='module')
+def model():
+    """Return the core model the node should agree with."""
+    return RobotModel.from_urdf_string(ARM, tip_link=TIP)
+
+
+@pytest.fixture(scope='module')
+def oracle(model):
+    """Return Pinocchio for arm7 in the model's joint order."""
+    return PinOracle(ARM, model.joint_names)
+
+
+def shuffled(rng, model, q, v):
+    """Return (names, q, v) in a random order with extra non-model joints carrying NaN."""
+    names = list(model.joint_names) + list(EXTRA)
+    qs = list(q) + [float('nan')] * len(EXTRA)
+    vs = list(v) + [float('inf')] * len(EXTRA)
+    order = rng.permutation(len(names))
+    return [names[i] for i in order], [qs[i] for i in order], [vs[i] for i in order]
+
+
+def pin_tip_wrench(oracle: PinOracle, q, w, frame: str) -> np.ndarray:
+    """Re-express a wrench (m, f) given in link ``frame`` at the tip, by Pinocchio's kinematics."""
+    pin.framesForwardKinematics(oracle.model, oracle.data, oracle.q_pin(q))
+    oMf = oracle.data.oMf
+    fM_tip = oMf[oracle.model.getFrameId(frame)].actInv(oMf[oracle.model.getFrameId(TIP)])
+    f_tip = fM_tip.actInv(pin.Force(np.asarray(w[3:]), np.asarray(w[:3])))
+    return np.concatenate([f_tip.angular, f_tip.linear])
+
+
+def test_torques_shuffled_names_extra_joints(arm, model, oracle):
+    rng = np.random.default_rng(3)
+    assert arm.node.config.joints == model.joint_names
+    for _ in range(4):
+        q, v, _a = random_states(rng, ARM, model.joint_names)
+        names, qs, vs = shuffled(rng, model, q, v)
+        tau = arm.torques(names, qs, vs)
+        zero = np.zeros(model.nq)
+        np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, zero), rtol=0, atol=1e-12)
+        assert_close(tau, oracle.inverse_dynamics(q, v, zero), 1e-9, 'node vs pinocchio')
+    answer = arm.answers[max(arm.answers)]
+    assert list(answer.name) == list(model.joint_names)
+    assert len(answer.position) == len(answer.velocity) == 0
+
+
+def test_empty_velocity_is_zero_velocity(arm, model, oracle):
+    q, _v, _a = random_states(np.random.default_rng(4), ARM, model.joint_names)
+    tau = arm.torques(model.joint_names, q)
+    np.testing.assert_allclose(tau, model.gravity_torques(q), rtol=0, atol=1e-12)
+    assert_close(tau, oracle.gravity_torques(q), 1e-9, 'gravity vs pinocchio')
+
+
+def send_and_count(h: Harness, topic: str, publisher, msg) -> None:
+    """Publish ``msg`` and wait until the node has accepted it."""
+    before = h.node.activity.counts[topic]
+    publisher.publish(msg)
+    h.wait(lambda: h.node.activity.counts[topic] > before, f'the node accepting a {topic} message')
+
+
+def test_accelerations_other_order_partial(arm, model, oracle):
+    rng = np.random.default_rng(5)
+    q, v, a = random_states(rng, ARM, model.joint_names)
+    names = list(model.joint_names)
+    # Named in reverse, joint3 left out (so 0), one joint the model does not have (ignored).
+    given = [j for j in reversed(names) if j != 'joint3'] + ['gripper_finger_joint']
+    acc = [a[names.index(j)] if j in names else 99.0 for j in given]
+    send_and_count(arm, 'desired_accelerations', arm.pub_acc, trajectory(given, acc))
+    a_expected = a.copy()
+    a_expected[names.index('joint3')] = 0.0
+    names_s, qs, vs = shuffled(rng, model, q, v)
+    tau = arm.torques(names_s, qs, vs)
+    np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, a_expected), rtol=0, atol=1e-11)
+    assert_close(tau, oracle.inverse_dynamics(q, v, a_expected), 1e-9, 'with accelerations')
+    # M θ̈ + c + g, the contract's form, from the core's separate terms.
+    parts = (model.mass_matrix(q) @ a_expected + model.coriolis_torques(q, v)
+             + model.gravity_torques(q))
+    np.testing.assert_allclose(tau, parts, rtol=1e-9, atol=1e-9)
+    send_and_count(arm, 'desired_accelerations', arm.pub_acc,
+                   trajectory(names, np.zeros(model.nq)))
+
+
+@pytest.mark.parametrize('frame', ['', TIP, 'link4', 'link0'])
+def test_tip_wrench_in_frames(arm, model, oracle, frame):
+    rng = np.random.default_rng(6)
+    q, v, _a = random_states(rng, ARM, model.joint_names)
+    w = rng.normal(0.0, 5.0, 6)
+    send_and_count(arm, 'tip_wrench', arm.pub_wrench, wrench_msg(w, frame))
+    tau = arm.torques(model.joint_names, q, v)
+    zero = np.zeros(model.nq)
+    w_tip = w if frame in ('', TIP) else model.wrench_to_tip(q, w, frame)
+    np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, zero, w_tip), rtol=0,
+                               atol=1e-10)
+    w_pin = w if frame in ('', TIP) else pin_tip_wrench(oracle, q, w, frame)
+    ref = oracle.inverse_dynamics(q, v, zero, tip_link=TIP, tip_wrench=w_pin)
+    assert_close(tau, ref, 1e-9, f'wrench in {frame or "(empty)"} vs pinocchio')
+    # The wrench is what the robot exerts: it must differ from plain gravity + Coriolis.
+    assert not np.allclose(tau, model.inverse_dynamics(q, v, zero), atol=1e-6)
+    send_and_count(arm, 'tip_wrench', arm.pub_wrench, wrench_msg(np.zeros(6)))
+
+
+def test_stale_inputs_count_as_absent(module_context, model):
+    # Long timeouts for the fresh half, then zero set at runtime: stale at once, no sleep.
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP,
+                                          acceleration_timeout=30.0, wrench_timeout=30.0))
+    try:
+        rng = np.random.default_rng(7)
+        q, v, a = random_states(rng, ARM, model.joint_names)
+        w = rng.normal(0.0, 5.0, 6)
+        send_and_count(h, 'desired_accelerations', h.pub_acc, trajectory(model.joint_names, a))
+        send_and_count(h, 'tip_wrench', h.pub_wrench, wrench_msg(w))
+        fresh = h.torques(model.joint_names, q, v)
+        np.testing.assert_allclose(fresh, model.inverse_dynamics(q, v, a, w), atol=1e-10)
+        results = h.set_params(acceleration_timeout=0.0, wrench_timeout=0.0)
+        assert all(r.successful for r in results), results
+        stale = h.torques(model.joint_names, q, v)
+        np.testing.assert_allclose(stale, model.inverse_dynamics(q, v, np.zeros(7)),
+                                   atol=1e-10)
+    finally:
+        h.close()
+
+
+def test_effort_command_topic_in_joints_order(module_context, model):
+    joints = ['joint7', 'joint3', 'joint1']
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP, joints=joints,
+                                          effort_command_topic='effort_controller/commands'),
+                command_topic='effort_controller/commands')
+    try:
+        h.wait(lambda: h.node._cmd_pub.get_subscription_count() > 0, 'the command subscriber')
+        q, v, _a = random_states(np.random.default_rng(8), ARM, model.joint_names)
+        tau = h.torques(model.joint_names, q, v)
+        full = model.inverse_dynamics(q, v, np.zeros(7))
+        expected = [full[model.joint_names.index(j)] for j in joints]
+        np.testing.assert_allclose(tau, expected, atol=1e-12)
+        assert list(h.answers[max(h.answers)].name) == joints
+        h.wait(lambda: h.commands, 'a Float64MultiArray command')
+        np.testing.assert_allclose(h.commands[-1], expected, atol=1e-12)
+    finally:
+        h.close()
+
+
+def test_diagnostics(arm, model):
+    arm.torques(model.joint_names, np.zeros(7))
+    arm.send_state(['joint1'], [0.0])  # refused: model joints missing
+    # Fully qualified, so that two robots' nodes in two namespaces are two statuses.
+    name = f'{arm.namespace}/inverse_dynamics: feed-forward torques'
+
+    def seen():
+        for diag in arm.diagnostics:
+            for status in diag.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if status.name == name and 'rejected joint_states/missing_joint' in values:
+                    return status.level, values
+        return None
+    arm.wait(lambda: seen() is not None, 'diagnostics counting the refusal', timeout=4.0)
+    level, values = seen()
+    for key in ('joint_states rate [Hz]', 'feedforward_torques rate [Hz]',
+                'desired_accelerations rate [Hz]', 'tip_wrench rate [Hz]',
+                'joint_states age [s]', 'tip_wrench age [s]', 'rejected total'):
+        assert key in values, key
+    assert "robot 'arm7': 7 joints" in values['model']
+    assert values['joints'] == ', '.join(model.joint_names)
+    assert int(values['rejected joint_states/missing_joint']) >= 1
+    # The first status that counts a refusal is a warning.
+    assert level == DiagnosticStatus.WARN
