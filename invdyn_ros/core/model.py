@@ -5,16 +5,23 @@ RobotModel: an immutable multibody model built once, with the dynamics as method
 Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N]. The
 dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
 """
+import os
 import threading
-from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Dict, NamedTuple, NoReturn, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform_spatial_inertia
 from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels.jitcache import ensure_fresh_cache
+from invdyn_ros.core.kernels.layout import pack_bodies, pack_context
+from invdyn_ros.core.kernels.status import (
+    KernelError, NonFiniteInput, NonFiniteResult, NotPositiveDefinite,
+)
 from invdyn_ros.core.spatial import inv_T
 from invdyn_ros.errors import DynamicsError, InertiaError, StateError
 import numpy as np
+from numpy.typing import ArrayLike
 
 _IDENTITY4 = np.eye(4)
 _F64 = np.dtype(np.float64)
@@ -48,13 +55,13 @@ class BodyArrays(NamedTuple):
     T_tip_body: np.ndarray
 
 
-def _frozen(x: np.ndarray) -> np.ndarray:
+def _frozen(x: ArrayLike) -> np.ndarray:
     x = np.array(x)
     x.setflags(write=False)
     return x
 
 
-def _as_real(x, name: str) -> np.ndarray:
+def _as_real(x: ArrayLike, name: str) -> np.ndarray:
     """
     Return x as a C-contiguous, writeable float64 array, or raise StateError naming it.
 
@@ -86,10 +93,12 @@ class RobotModel:
 
     def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
                  tip_link: Optional[str], gravity: Sequence[float],
-                 body_joints: Sequence[str], parent, jtype, src, mul, off, axis, R_home, p_home,
-                 G, link_frames: Dict[str, Tuple[int, np.ndarray]],
+                 body_joints: Sequence[str], parent: ArrayLike, jtype: ArrayLike,
+                 src: ArrayLike, mul: ArrayLike, off: ArrayLike, axis: ArrayLike,
+                 R_home: ArrayLike, p_home: ArrayLike, G: ArrayLike,
+                 link_frames: Dict[str, Tuple[int, np.ndarray]],
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
-                 G_unloaded=None) -> None:
+                 G_unloaded: Optional[ArrayLike] = None) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -102,9 +111,11 @@ class RobotModel:
         self._G = _frozen(G)
         self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
         self._payload = payload
+        # Before the first kernel loads: drop cached kernels compiled from older sources.
+        ensure_fresh_cache()
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
-        self._fb = dyn.pack_bodies(G=self._G, **self._parts)
+        self._fb = pack_bodies(G=self._G, **self._parts)
         n = len(self._joint_names)
         self._shape = (n,)
         self._zeros = np.zeros(n)
@@ -116,9 +127,9 @@ class RobotModel:
             body, T_body_tip = self._link_frames[tip_link]
             self._tip_body, self._T_tip_body = body, _frozen(inv_T(T_body_tip))
         # Kernel contexts: full dynamics, gravity only (no tip), velocity products only.
-        self._ctx = dyn.pack_context(self._gravity, self._tip_body, self._T_tip_body)
-        self._ctx_gravity = dyn.pack_context(self._gravity, -1, _IDENTITY4)
-        self._ctx_inertial = dyn.pack_context(np.zeros(3), -1, _IDENTITY4)
+        self._ctx = pack_context(self._gravity, self._tip_body, self._T_tip_body)
+        self._ctx_gravity = pack_context(self._gravity, -1, _IDENTITY4)
+        self._ctx_inertial = pack_context(np.zeros(3), -1, _IDENTITY4)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -135,7 +146,7 @@ class RobotModel:
                                       gravity=gravity)
 
     @classmethod
-    def from_urdf_file(cls, path, base_link: Optional[str] = None,
+    def from_urdf_file(cls, path: Union[str, 'os.PathLike[str]'], base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
                        gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
         """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
@@ -143,8 +154,7 @@ class RobotModel:
         return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
                                     tip_link=tip_link, gravity=gravity)
 
-    def with_payload(self, mass: float, com: Sequence[float],
-                     inertia: Sequence[float]) -> 'RobotModel':
+    def with_payload(self, mass: float, com: ArrayLike, inertia: ArrayLike) -> 'RobotModel':
         """
         Return a copy with a rigid load on ``tip_link``; this model is unchanged.
 
@@ -155,12 +165,12 @@ class RobotModel:
             raise StateError('a payload needs a tip_link, and this model has none')
         try:
             mass = float(mass)
-            com = np.asarray(com, dtype=float).reshape(-1)
+            c = np.asarray(com, dtype=float).reshape(-1)
             values = np.asarray(inertia, dtype=float).reshape(-1)
         except (TypeError, ValueError) as err:
             raise InertiaError(f'payload: mass, com and inertia must be numbers ({err})') from None
-        if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {com.tolist()}')
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {c.tolist()}')
         if values.shape != (6,):
             raise InertiaError('payload: inertia must be 6 numbers (ixx ixy ixz iyy iyz izz), '
                                f'got {values.size}')
@@ -169,13 +179,13 @@ class RobotModel:
         check_inertia(mass, I_com, 'payload: ')
         G = np.array(self._G_unloaded)
         if self._tip_body >= 0:
-            G_tip = spatial_inertia_at(mass, com, I_com)
+            G_tip = spatial_inertia_at(mass, c, I_com)
             G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)
         return RobotModel(
             robot_name=self._robot_name, joint_names=self._joint_names,
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
-            G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
+            G_unloaded=self._G_unloaded, payload=(mass, _frozen(c), _frozen(I_com)),
             **self._parts)
 
     # ------------------------------------------------------------------ description
@@ -250,7 +260,7 @@ class RobotModel:
         return f'<RobotModel {self.summary()}>'
 
     # ------------------------------------------------------------------ argument checks
-    def _state(self, x, name: str, batch: Optional[int] = None) -> np.ndarray:
+    def _state(self, x: ArrayLike, name: str, batch: Optional[int] = None) -> np.ndarray:
         """
         Return x as a C-contiguous writeable float64 state (see _as_real), checking its shape.
 
@@ -265,7 +275,7 @@ class RobotModel:
         want = {None: f'({n},) or (N, {n})', 0: f'({n},)'}.get(batch, f'({batch}, {n})')
         raise StateError(f'{name} has shape {arr.shape}, expected {want}')
 
-    def _wrench(self, tip_wrench, batch: int) -> np.ndarray:
+    def _wrench(self, tip_wrench: Optional[ArrayLike], batch: int) -> np.ndarray:
         if tip_wrench is None:
             return self._no_wrench if batch == 0 else self._no_wrench2
         if self._tip_link is None:
@@ -278,27 +288,32 @@ class RobotModel:
         raise StateError(f'tip_wrench has shape {w.shape}, expected (6,)'
                          + (f' or ({batch}, 6)' if batch else ''))
 
-    def _fail(self, err: Exception, what: str, **inputs) -> None:
-        """Turn a kernel's exception into one that names the argument (and batch row)."""
-        msg = str(err)
-        if msg == dyn.NONFINITE_INPUT:
+    def _fail(self, err: KernelError, what: str, **inputs: np.ndarray) -> NoReturn:
+        """
+        Raise for a kernel's failure the package's exception, naming the argument (and row).
+
+        The one place where kernel failures (``kernels.status``) become StateError or
+        DynamicsError; any other KernelError (a kernel bug) is raised as it is.
+        """
+        if isinstance(err, NonFiniteInput):
             bad = []
             for key, x in inputs.items():
                 finite = np.isfinite(x)
                 if not finite.all():
-                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else []
+                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else ()
                     bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
             raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf') from None
-        if msg == dyn.NOT_POSITIVE_DEFINITE:
+        if isinstance(err, NotPositiveDefinite):
             raise DynamicsError(f'{what}: the mass matrix is not positive definite (a joint '
                                 'moves no mass); forward dynamics has no unique answer') from None
-        if msg == dyn.NONFINITE_OUTPUT:
+        if isinstance(err, NonFiniteResult):
             raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too '
                                 'large') from None
         raise err
 
     # ------------------------------------------------------------------ dynamics
-    def inverse_dynamics(self, q, v, a, tip_wrench=None) -> np.ndarray:
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
         """
         Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip by the recursive Newton–Euler method.
 
@@ -314,15 +329,15 @@ class RobotModel:
             try:
                 dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
                 return tau
-            except (ValueError, ArithmeticError) as err:
+            except KernelError as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
         return self._rnea('inverse_dynamics', self._ctx, q, self._state(v, 'v', batch),
                           self._state(a, 'a', batch), self._wrench(tip_wrench, batch))
 
-    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v=None, a=None,
-              w=None) -> np.ndarray:
+    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v: Optional[np.ndarray] = None,
+              a: Optional[np.ndarray] = None, w: Optional[np.ndarray] = None) -> np.ndarray:
         """Run the single or batch RNEA kernel on checked arrays; None means zeros."""
         batch = q.ndim == 2
         zeros = np.zeros(q.shape) if batch else self._zeros
@@ -338,22 +353,22 @@ class RobotModel:
             tau = np.empty(self._shape)
             dyn.rnea_one(self._fb, ctx, q, v, a, w, tau)
             return tau
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, what, q=q, v=v, a=a, tip_wrench=w)
 
-    def gravity_torques(self, q) -> np.ndarray:
+    def gravity_torques(self, q: ArrayLike) -> np.ndarray:
         """Return g(q) [N m | N], the torques that hold the robot still against gravity."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         return self._rnea('gravity_torques', self._ctx_gravity, q)
 
-    def coriolis_torques(self, q, v) -> np.ndarray:
+    def coriolis_torques(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Return c(q, v) = τ(q, v, 0) − g(q), the velocity-product (Coriolis) terms."""
         q = self._state(q, 'q')
         v = self._state(v, 'v', 0 if q.ndim == 1 else q.shape[0])
         return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Return the joint-space mass matrix M(q), (n, n) or (N, n, n), by composite bodies."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
@@ -362,10 +377,11 @@ class RobotModel:
                 with _BATCH_LOCK:
                     return crba.crba_many(self._fb, q)
             return crba.crba_one(self._fb, q)
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, 'mass_matrix', q=q)
 
-    def forward_dynamics(self, q, v, tau, tip_wrench=None) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
         """Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation."""
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
@@ -377,7 +393,7 @@ class RobotModel:
                 with _BATCH_LOCK:
                     return crba.fd_many(self._fb, self._ctx, q, v, tau, w)
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
 
     def warm_up(self) -> None:
@@ -416,7 +432,7 @@ class RobotModel:
         with _BATCH_LOCK:
             return dyn.fk_many(self._fb, q, body) @ T_body_link
 
-    def frame_transform(self, q, link: str) -> np.ndarray:
+    def frame_transform(self, q: ArrayLike, link: str) -> np.ndarray:
         """Return T_base_link (4x4) at the joint positions q (n,): link pose in the base frame."""
         self._frame(link)
         q = self._state(q, 'q', 0)
@@ -424,7 +440,7 @@ class RobotModel:
             raise StateError('frame_transform: q contains NaN or inf')
         return np.array(self._poses(q[None, :], link)[0])
 
-    def wrench_to_tip(self, q, wrench, frame: str) -> np.ndarray:
+    def wrench_to_tip(self, q: ArrayLike, wrench: ArrayLike, frame: str) -> np.ndarray:
         """
         Re-express a wrench (m, f) given in link ``frame`` (at its origin) in the tip frame.
 

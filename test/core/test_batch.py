@@ -16,6 +16,7 @@ import sys
 from invdyn_ros import RobotModel, StateError
 from invdyn_ros.core.kernels import batch
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels.status import BadShape, NonFiniteInput, NonFiniteResult
 import numpy as np
 import pytest
 from tools.pin_oracle import assert_close, BUNDLED, PinOracle, urdf_text
@@ -182,7 +183,7 @@ def test_empty_batch(arm7):
 def test_mismatched_shapes_are_refused(arm7, shapes):
     # Unlike rnea_many (which reads out of bounds or cycles W), refuse what is not (N, n).
     fb, ctx = _kernel_args(arm7)
-    with pytest.raises(ValueError, match='rnea_batch: Q, Vel, Acc must share a shape'):
+    with pytest.raises(BadShape, match='rnea_batch: Q, Vel, Acc must share a shape'):
         batch.rnea_batch(fb, ctx, *(np.zeros(s) for s in shapes))
 
 
@@ -200,10 +201,9 @@ def test_nonfinite_input_is_refused_and_named(arm7, where, bad, sample):
     arr[0 if arr.shape[0] == 1 else sample, -1] = bad
     call = (fb, ctx, args['q'], args['v'], args['a'], args['tip_wrench'])
     for kernel in (batch.rnea_batch, dyn.rnea_many):
-        with pytest.raises(ValueError) as err:
+        with pytest.raises(NonFiniteInput) as err:
             kernel(*call)
-        assert type(err.value) is ValueError and str(err.value) == dyn.NONFINITE_INPUT
-    # RobotModel turns the kernels' message into a StateError that names the argument.
+    # RobotModel turns the kernels' exception into a StateError that names the argument.
     with pytest.raises(StateError, match=rf'inverse_dynamics: {key}\b.*contains NaN or inf'):
         arm7._fail(err.value, 'inverse_dynamics', **args)
 
@@ -214,9 +214,8 @@ def test_nonfinite_result_is_reported(arm7):
     Q, V, A = _states(rng, arm7.nq, B + 2)
     V[-1] = 1e200   # finite input, τ overflows
     for kernel in (batch.rnea_batch, dyn.rnea_many):
-        with pytest.raises(ArithmeticError) as err:
+        with pytest.raises(NonFiniteResult):
             kernel(fb, ctx, Q, V, A, np.zeros((1, 6)))
-        assert str(err.value) == dyn.NONFINITE_OUTPUT
 
 
 SCRIPT = """
@@ -244,7 +243,7 @@ for name, base, tip, size, rows in {cases!r}:
         batch.rnea_batch(fb, ctx, Q, V, A, W)
         out['nan'] = 'accepted'
     except ValueError as err:
-        out['nan'] = str(err)
+        out['nan'] = type(err).__name__
 print(json.dumps(out))
 """
 INTERPRETED_CASES = [('hand', None, 'f1_tip', 5, 5), ('dual_arm', 'chest', 'right_finger_b', 3, 1)]
@@ -262,7 +261,7 @@ def test_interpreted_kernel_gives_the_same_numbers(prelude, disabled, env):
                          env=dict(os.environ, **env), timeout=600, check=True)
     got = json.loads(run.stdout.strip().splitlines()[-1])
     assert got['compiled'] is False and got['dispatcher'] is False
-    assert got['nan'] == dyn.NONFINITE_INPUT
+    assert got['nan'] == NonFiniteInput.__name__
     for (name, base, tip, size, rows), tau in zip(INTERPRETED_CASES, got['tau']):
         model = RobotModel.from_urdf_file(ROOT / 'urdf' / f'{name}.urdf', base_link=base,
                                           tip_link=tip, gravity=GRAVITY)

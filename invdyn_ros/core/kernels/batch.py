@@ -21,49 +21,94 @@ used as [[I, [h]], [[h]ᵀ, m 1]]. A block's sines and cosines come from a branc
 Cody–Waite reduction with the fdlibm polynomials (within an ulp of libm); beyond
 ``SIN_LIMIT`` [rad], where that reduction loses accuracy, libm's np.sin/np.cos take over.
 
-Columns of ``fb`` and ``ctx`` and the error messages are those of the ``dynamics`` kernels.
-Without numba (or with NUMBA_DISABLE_JIT=1) the same source runs in the interpreter, slowly.
+Columns of ``fb`` and ``ctx`` are those of ``layout``, failures those of ``status``; this
+module's own tables (:data:`ROW` of the scratch, :data:`CONST` of the per-body constants) are
+``layout.Layout`` tables too. Without numba (or with NUMBA_DISABLE_JIT=1) the same source runs
+in the interpreter, slowly.
 """
-from invdyn_ros.core.kernels import dynamics as dyn
-from invdyn_ros.core.kernels.dynamics import HAVE_NUMBA, njit, prange  # noqa: F401 (stand-in)
+from typing import Tuple
+
+from invdyn_ros.core.kernels.dynamics import CHUNKS, FASTMATH
+from invdyn_ros.core.kernels.jit import FloatArray, JIT, njit, prange
+from invdyn_ros.core.kernels.jit import HAVE_NUMBA  # noqa: F401 (asked of this module too)
+from invdyn_ros.core.kernels.layout import (
+    AX0, CTX_DV0, CTX_PT0, CTX_RT0, CTX_TIP_BODY, Field, H0, I0, JTYPE, Layout, MASS, MUL, OFF,
+    P0, PARENT, R0, REVOLUTE, S0, SRC,
+)
+from invdyn_ros.core.kernels.status import (
+    BadShape, BLOCK_BAD_INPUT, BLOCK_BAD_RESULT, BLOCK_DONE, NonFiniteInput, NonFiniteResult,
+)
 import numpy as np
 
 BLOCK = 128                  # samples per block (64..256 measure alike; 128 leaves L2 room)
+# A body's row of the flat scratch: each quantity is a run of BLOCK samples.
+ROW = Layout((
+    Field('R', (9,), 'R_{k,p}(θ), row-major'),
+    Field('p', (3,), 'p_{k,p}(θ) [m]'),
+    Field('F', (6,), 'ℱ_k'),
+    Field('PV', (6,), "the parent's 𝒱 (input); PD must follow it"),
+    Field('PD', (6,), "the parent's 𝒱̇ (input)"),
+    Field('SV', (6,), '𝒱_k kept for later, non-adjacent children; SD must follow it'),
+    Field('SD', (6,), '𝒱̇_k kept likewise'),
+    Field('Y', (6,), '[Ad_T]ᵀ ℱ_k for a non-adjacent parent'),
+    Field('sin', (), 'sin θ_k'), Field('cos', (), 'cos θ_k'), Field('th', (), 'θ_k'),
+    Field('vj', (), 'θ̇_k'), Field('aj', (), 'θ̈_k'), Field('tk', (), 'mul_k τ_k'),
+))
 # Quantities sit PITCH apart: at a power-of-two distance the ~40 streams of a loop would share
-# a few L1 cache sets. A body row is 54 quantities; row k of the flat scratch is at k * STRIDE.
+# a few L1 cache sets. Row k of the flat scratch is at k * STRIDE.
 PITCH = BLOCK + 8
-STRIDE = 54 * PITCH
+STRIDE = ROW.width * PITCH
 # Compiled, unsigned offsets let LLVM see the address pattern; interpreted, plain ints avoid
 # numpy 1.x promoting uint64 + int to a float index.
-_U = np.uint64 if dyn.JIT else int
-O_R = tuple(_U(i * PITCH) for i in range(0, 9))       # R_{k,p}(θ), row-major
-O_P = tuple(_U(i * PITCH) for i in range(9, 12))      # p_{k,p}(θ)
-O_F = tuple(_U(i * PITCH) for i in range(12, 18))     # ℱ_k
-O_PV = tuple(_U(i * PITCH) for i in range(18, 24))    # the parent's 𝒱 and 𝒱̇ (input)
-O_PD = tuple(_U(i * PITCH) for i in range(24, 30))
-O_SV = tuple(_U(i * PITCH) for i in range(30, 36))    # 𝒱_k, 𝒱̇_k kept for later children
-O_SD = tuple(_U(i * PITCH) for i in range(36, 42))
-O_Y = tuple(_U(i * PITCH) for i in range(42, 48))     # [Ad_T]ᵀ ℱ_k for a non-adjacent parent
-O_SIN, O_COS, O_TH, O_VJ, O_AJ, O_TK = (_U(i * PITCH) for i in range(48, 54))
+_U = np.uint64 if JIT else int
+
+
+Float3 = Tuple[float, float, float]
+Float6 = Tuple[float, float, float, float, float, float]
+Float7 = Tuple[float, float, float, float, float, float, float]
+Float9 = Tuple[float, float, float, float, float, float, float, float, float]
+
+
+def _offsets(name: str) -> Tuple[int, ...]:
+    """Return the offsets in a body row of the quantities of ROW field ``name``."""
+    cols = ROW.columns(name)
+    return tuple(_U(i * PITCH) for i in range(cols.start, cols.stop))
+
+
+O_R, O_P, O_F, O_PV, O_PD, O_SV, O_SD, O_Y = (_offsets(name) for name in (
+    'R', 'p', 'F', 'PV', 'PD', 'SV', 'SD', 'Y'))
+O_SIN, O_COS, O_TH, O_VJ, O_AJ, O_TK = (_offsets(name)[0] for name in (
+    'sin', 'cos', 'th', 'vj', 'aj', 'tk'))
+assert ROW.start('PD') == ROW.start('PV') + 6 and ROW.start('SD') == ROW.start('SV') + 6
 O_TWISTS = tuple(_U(i * PITCH) for i in range(12))    # 12 quantities from O_PV or O_SV on
 PV0, SV0 = int(O_PV[0]), int(O_SV[0])                # where _copy_twists' views start
 O_HERE, O_NEXT = _U(0), _U(STRIDE)                  # a view's own row, the next row
 # Body k writes 𝒱_k, 𝒱̇_k straight into row k + 1's parent input: a chain copies nothing.
 O_NV = tuple(O_NEXT + o for o in O_PV)
 O_ND = tuple(O_NEXT + o for o in O_PD)
-FASTMATH = dyn.FASTMATH
 BAD_SHAPE = 'rnea_batch: Q, Vel, Acc must share a shape (N, n), W be (N, 6) or (1, 6)'
-FB_R, FB_P, FB_AX, FB_G = (dyn.R_HOME.start, dyn.P_HOME.start, dyn.AXIS.start,
-                           dyn.G_SPATIAL.start)
 
-# Columns of the per-body constant table (see _constants).
-C_A0, C_A1, C_A2 = 0, 9, 18                 # R(θ) = A0 + cosθ A1 + sinθ A2 (row-major)
-C_B0, C_B1, C_B2, C_B3 = 27, 30, 33, 36     # p(θ) = b0 + cosθ b1 + sinθ b2 + θ b3
-C_SCREW, C_I, C_H, C_MASS = 39, 45, 54, 57  # 𝒜_k (6); 𝒢_k as I (3x3), h = m c, m
-C_MUL, C_OFF, C_PAR, C_SRC = 58, 59, 60, 61
-C_KEEP = 62                  # 1 if a later child, not body k + 1, needs 𝒱_k, 𝒱̇_k
-C_FIRST = 63                 # 1 if no later body adds to τ[src_k]
-N_CONST = 64
+# The per-body constant table (see _constants), one row per body.
+CONST = Layout((
+    Field('A0', (3, 3), 'R(θ) = A0 + cosθ A1 + sinθ A2, row-major; A1, A2 must follow'),
+    Field('A1', (3, 3), ''), Field('A2', (3, 3), ''),
+    Field('b0', (3,), 'p(θ) = b0 + cosθ b1 + sinθ b2 + θ b3 [m]; b1, b2 must follow'),
+    Field('b1', (3,), ''), Field('b2', (3,), ''), Field('b3', (3,), ''),
+    Field('screw', (6,), '𝒜_k'),
+    Field('I', (3, 3), '𝒢_k as I, h = m c and m (about the origin of {k})'),
+    Field('h', (3,), ''), Field('mass', (), ''),
+    Field('mul', (), ''), Field('off', (), ''),
+    Field('parent', (), '', integer=True), Field('src', (), '', integer=True),
+    Field('keep', (), '1 if a later child, not body k + 1, needs 𝒱_k, 𝒱̇_k'),
+    Field('first', (), '1 if no later body adds to τ[src_k]'),
+))
+C_A0, C_A1, C_A2, C_B0, C_B1, C_B2, C_B3 = (CONST.start(name) for name in (
+    'A0', 'A1', 'A2', 'b0', 'b1', 'b2', 'b3'))
+C_SCREW, C_I, C_H, C_MASS, C_MUL, C_OFF, C_PAR, C_SRC, C_KEEP, C_FIRST = (
+    CONST.start(name) for name in ('screw', 'I', 'h', 'mass', 'mul', 'off', 'parent', 'src',
+                                   'keep', 'first'))
+N_CONST = CONST.width
+assert C_A2 - C_A1 == C_A1 - C_A0 == 9 and C_B2 - C_B1 == C_B1 - C_B0 == 3
 
 # Beyond this |θ| [rad] the three-part reduction is no longer accurate to an ulp.
 SIN_LIMIT = 1.0e5
@@ -80,65 +125,63 @@ C4, C5, C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.1359647
 
 
 @njit(cache=True)
-def _constants(fb):
+def _constants(fb: FloatArray) -> FloatArray:
     """Return the per-body constant table (nb, N_CONST), columns C_*, from the packed bodies."""
     nb = fb.shape[0]
     cst = np.zeros((nb, N_CONST))
     for k in range(nb):
-        a = fb[k, FB_AX:FB_AX + 3]
-        if fb[k, dyn.JTYPE] == dyn.REVOLUTE:
+        a = fb[k, AX0:AX0 + 3]
+        if fb[k, JTYPE] == REVOLUTE:
             # e^{−[a]θ} = aaᵀ + cosθ (I − aaᵀ) − sinθ [a] for a unit axis a; times M_{k,p}.
             K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
             M = np.empty((3, 4))
-            M[:, :3] = fb[k, FB_R:FB_R + 9].reshape(3, 3)
-            M[:, 3] = fb[k, FB_P:FB_P + 3]
+            M[:, :3] = fb[k, R0:R0 + 9].reshape(3, 3)
+            M[:, 3] = fb[k, P0:P0 + 3]
             for i in range(3):
                 for j in range(4):
                     aa_m = a[i] * (a[0] * M[0, j] + a[1] * M[1, j] + a[2] * M[2, j])
                     k_m = K[i, 0] * M[0, j] + K[i, 1] * M[1, j] + K[i, 2] * M[2, j]
-                    col, step = (C_A0 + 3 * i + j, 9) if j < 3 else (C_B0 + i, 3)
+                    col, step = ((C_A0 + 3 * i + j, C_A1 - C_A0) if j < 3
+                                 else (C_B0 + i, C_B1 - C_B0))
                     cst[k, col] = aa_m
                     cst[k, col + step] = M[i, j] - aa_m
                     cst[k, col + 2 * step] = -k_m
-            cst[k, C_SCREW:C_SCREW + 3] = a
         else:
-            cst[k, C_A0:C_A0 + 9] = fb[k, FB_R:FB_R + 9]
-            cst[k, C_B0:C_B0 + 3] = fb[k, FB_P:FB_P + 3]
+            cst[k, C_A0:C_A0 + 9] = fb[k, R0:R0 + 9]
+            cst[k, C_B0:C_B0 + 3] = fb[k, P0:P0 + 3]
             cst[k, C_B3:C_B3 + 3] = -a
-            cst[k, C_SCREW + 3:C_SCREW + 6] = a
-        # 𝒢 = [[I, [h]], [[h]ᵀ, m 1]] about the body origin (inertia.spatial_inertia_at).
-        G = fb[k, FB_G:FB_G + 36].reshape(6, 6)
-        for i in range(3):
-            for j in range(3):
-                cst[k, C_I + 3 * i + j] = G[i, j]
-        cst[k, C_H], cst[k, C_H + 1], cst[k, C_H + 2] = G[2, 4], G[0, 5], G[1, 3]
-        cst[k, C_MASS] = G[3, 3]
-        cst[k, C_MUL], cst[k, C_OFF] = fb[k, dyn.MUL], fb[k, dyn.OFF]
-        cst[k, C_PAR], cst[k, C_SRC] = fb[k, dyn.PARENT], fb[k, dyn.SRC]
-        par = int(fb[k, dyn.PARENT])
+        # 𝒜_k and 𝒢_k's inertial parameters as packed (layout.pack_bodies derives them).
+        cst[k, C_SCREW:C_SCREW + 6] = fb[k, S0:S0 + 6]
+        cst[k, C_I:C_I + 9] = fb[k, I0:I0 + 9]
+        cst[k, C_H:C_H + 3] = fb[k, H0:H0 + 3]
+        cst[k, C_MASS] = fb[k, MASS]
+        cst[k, C_MUL], cst[k, C_OFF] = fb[k, MUL], fb[k, OFF]
+        cst[k, C_PAR], cst[k, C_SRC] = fb[k, PARENT], fb[k, SRC]
+        par = int(fb[k, PARENT])
         if par >= 0 and par != k - 1:
             cst[par, C_KEEP] = 1.0
         cst[k, C_FIRST] = 1.0
         for j in range(k + 1, nb):
-            if fb[j, dyn.SRC] == fb[k, dyn.SRC]:
+            if fb[j, SRC] == fb[k, SRC]:
                 cst[k, C_FIRST] = 0.0
     return cst
 
 
 @njit(cache=True, inline='always')
-def _c3(cst, k, c):
+def _c3(cst: FloatArray, k: int, c: int) -> Float3:
     """Return cst[k, c:c + 3] as a tuple, for constants hoisted into locals."""
     return cst[k, c], cst[k, c + 1], cst[k, c + 2]
 
 
 @njit(cache=True, inline='always')
-def _c9(cst, k, c):
+def _c9(cst: FloatArray, k: int, c: int) -> Float9:
     """Return cst[k, c:c + 9] as a tuple, for constants hoisted into locals."""
     return _c3(cst, k, c) + _c3(cst, k, c + 3) + _c3(cst, k, c + 6)
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _gather(cst, k, Q, Vel, Acc, s0, Sk, m):
+def _gather(cst: FloatArray, k: int, Q: FloatArray, Vel: FloatArray, Acc: FloatArray, s0: int,
+            Sk: FloatArray, m: int) -> float:
     """
     Fill body k's θ, θ̇, θ̈ for samples s0..s0+m-1 (mimic map applied); return Σ x·0.
 
@@ -157,7 +200,7 @@ def _gather(cst, k, Q, Vel, Acc, s0, Sk, m):
 
 
 @njit(cache=True, fastmath={'contract'})
-def _sincos(Sk, m):
+def _sincos(Sk: FloatArray, m: int) -> int:
     """
     Fill sinθ, cosθ of a body row's angles θ (samples b < m); return how many are far.
 
@@ -187,7 +230,7 @@ def _sincos(Sk, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _forward(cst, k, Sk, m):
+def _forward(cst: FloatArray, k: int, Sk: FloatArray, m: int) -> None:
     """
     Body k of the forward pass over a block: T_{k,p}, 𝒱_k, 𝒱̇_k and ℱ_k's inertial part.
 
@@ -275,7 +318,8 @@ def _forward(cst, k, Sk, m):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _wrench_up(S, o, b, mul, A0, A1, A2, A3, A4, A5):
+def _wrench_up(S: FloatArray, o: int, b: int, mul: float, A0: float, A1: float, A2: float,
+               A3: float, A4: float, A5: float) -> Float7:
     """
     Return mul_k τ_k and [Ad_T]ᵀ ℱ_k = (Rᵀ(m − p × f), Rᵀ f), in the parent frame, of sample b.
 
@@ -297,7 +341,8 @@ def _wrench_up(S, o, b, mul, A0, A1, A2, A3, A4, A5):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _add_f(S, b, f0, f1, f2, f3, f4, f5):
+def _add_f(S: FloatArray, b: int, f0: float, f1: float, f2: float, f3: float, f4: float,
+           f5: float) -> None:
     """Add a wrench (m, f) to sample b of ℱ in the row view S."""
     S[O_F[0] + b] += f0
     S[O_F[1] + b] += f1
@@ -308,7 +353,7 @@ def _add_f(S, b, f0, f1, f2, f3, f4, f5):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _backward(cst, k, Sk, m):
+def _backward(cst: FloatArray, k: int, Sk: FloatArray, m: int) -> None:
     """Body k of the backward pass: mul_k τ_k into O_TK, ℱ_k in the parent frame into O_Y."""
     mul = cst[k, C_MUL]
     A0, A1, A2 = _c3(cst, k, C_SCREW)
@@ -321,7 +366,7 @@ def _backward(cst, k, Sk, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _backward_chain(cst, k, Sp, m):
+def _backward_chain(cst: FloatArray, k: int, Sp: FloatArray, m: int) -> None:
     """_backward for a child of body k − 1: Sp is the parent's row, whose ℱ it adds to."""
     mul = cst[k, C_MUL]
     A0, A1, A2 = _c3(cst, k, C_SCREW)
@@ -333,7 +378,7 @@ def _backward_chain(cst, k, Sp, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _add_y(Sp, Sk, m):
+def _add_y(Sp: FloatArray, Sk: FloatArray, m: int) -> None:
     """Add a child's wrench (its O_Y, row view Sk) to the parent's ℱ (row view Sp)."""
     for i in range(6):
         f, y = O_F[i], O_Y[i]
@@ -342,7 +387,7 @@ def _add_y(Sp, Sk, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _copy_twists(src, dst, m):
+def _copy_twists(src: FloatArray, dst: FloatArray, m: int) -> None:
     """Copy 12 quantities (𝒱, 𝒱̇) of m samples from view src to view dst."""
     for i in range(12):
         o = O_TWISTS[i]
@@ -351,21 +396,23 @@ def _copy_twists(src, dst, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _base_twists(ctx, Sb, m):
+def _base_twists(ctx: FloatArray, Sb: FloatArray, m: int) -> None:
     """Keep the base's 𝒱₀ = 0 and 𝒱̇₀ = (0, −g) (from ctx) in row view Sb's O_SV/O_SD."""
     for i in range(6):
-        v, d, g = O_SV[i], O_SD[i], ctx[i]
+        v, d, g = O_SV[i], O_SD[i], ctx[CTX_DV0 + i]
         for b in range(_U(m)):
             Sb[v + b] = 0.0
             Sb[d + b] = g
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _tip_wrench(ctx, w0, w1, w2, w3, w4, w5):
+def _tip_wrench(ctx: FloatArray, w0: float, w1: float, w2: float, w3: float, w4: float,
+                w5: float) -> Float6:
     """Return [Ad_T_tip_body]ᵀ w = (Rᵀ(m − p × f), Rᵀ f), T_tip_body's R, p from ctx."""
-    r0, r1, r2, r3, r4, r5, r6, r7, r8 = (ctx[6], ctx[7], ctx[8], ctx[9], ctx[10], ctx[11],
-                                          ctx[12], ctx[13], ctx[14])
-    t0, t1, t2 = ctx[15], ctx[16], ctx[17]
+    r0, r1, r2 = ctx[CTX_RT0], ctx[CTX_RT0 + 1], ctx[CTX_RT0 + 2]
+    r3, r4, r5 = ctx[CTX_RT0 + 3], ctx[CTX_RT0 + 4], ctx[CTX_RT0 + 5]
+    r6, r7, r8 = ctx[CTX_RT0 + 6], ctx[CTX_RT0 + 7], ctx[CTX_RT0 + 8]
+    t0, t1, t2 = ctx[CTX_PT0], ctx[CTX_PT0 + 1], ctx[CTX_PT0 + 2]
     m0 = w0 - (t1 * w5 - t2 * w4)
     m1 = w1 - (t2 * w3 - t0 * w5)
     m2 = w2 - (t0 * w4 - t1 * w3)
@@ -375,7 +422,7 @@ def _tip_wrench(ctx, w0, w1, w2, w3, w4, w5):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _tip(ctx, W, s0, St, m):
+def _tip(ctx: FloatArray, W: FloatArray, s0: int, St: FloatArray, m: int) -> None:
     """Add each sample's tip wrench, in the tip body's frame, to ℱ_tip; W (1, 6) serves all."""
     f0, f1, f2, f3, f4, f5 = _tip_wrench(ctx, W[0, 0], W[0, 1], W[0, 2], W[0, 3], W[0, 4],
                                          W[0, 5])
@@ -392,7 +439,7 @@ def _tip(ctx, W, s0, St, m):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _rows_finite(X, r0, r1):
+def _rows_finite(X: FloatArray, r0: int, r1: int) -> bool:
     """Return True if rows r0..r1-1 of X are all finite (branch-free: x·0 is NaN for NaN/inf)."""
     acc = 0.0
     for i in range(r0, r1):
@@ -402,8 +449,8 @@ def _rows_finite(X, r0, r1):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _torques(cst, S, Tau, s0, m):
-    """Sum the bodies' mul_k τ_k into Tau[s0:s0+m]; return 0, or 2 if any τ is not finite."""
+def _torques(cst: FloatArray, S: FloatArray, Tau: FloatArray, s0: int, m: int) -> int:
+    """Sum the bodies' mul_k τ_k into Tau[s0:s0+m]; return BLOCK_DONE or BLOCK_BAD_RESULT."""
     row = _U(s0)
     acc = 0.0
     # Bodies in the scalar kernel's order (descending), so that mimic sums round alike; a
@@ -422,13 +469,14 @@ def _torques(cst, S, Tau, s0, m):
                 t = Tau[row + b, src] + Sk[O_TK + b]
                 Tau[row + b, src] = t
                 acc += t * 0.0
-    return 0 if acc == 0.0 else 2
+    return BLOCK_DONE if acc == 0.0 else BLOCK_BAD_RESULT
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _block(cst, ctx, Q, Vel, Acc, W, Tau, s0, m, S):
+def _block(cst: FloatArray, ctx: FloatArray, Q: FloatArray, Vel: FloatArray, Acc: FloatArray,
+           W: FloatArray, Tau: FloatArray, s0: int, m: int, S: FloatArray) -> int:
     """
-    Write Tau[s0:s0+m] for one block; return 0 (done), 1 (non-finite input), 2 (output).
+    Write Tau[s0:s0+m] for one block; return a BLOCK_* code of ``status``.
 
     S is the flat scratch of nb + 2 body rows; row nb + 1 keeps the base's 𝒱₀ = 0 and
     𝒱̇₀ = (0, −g) in its O_SV/O_SD, where bodies with a later, non-adjacent child keep theirs.
@@ -438,7 +486,7 @@ def _block(cst, ctx, Q, Vel, Acc, W, Tau, s0, m, S):
     for k in range(nb):
         bad += _gather(cst, k, Q, Vel, Acc, s0, S[k * STRIDE:], m)
     if not (bad == 0.0 and (W.shape[0] == 1 or _rows_finite(W, s0, s0 + m))):
-        return 1
+        return BLOCK_BAD_INPUT
     for k in range(nb):
         Sk = S[k * STRIDE:]
         if _sincos(Sk, m) > 0:
@@ -456,7 +504,7 @@ def _block(cst, ctx, Q, Vel, Acc, W, Tau, s0, m, S):
         _forward(cst, k, Sk, m)
         if cst[k, C_KEEP]:
             _copy_twists(Sk[STRIDE + PV0:], Sk[SV0:], m)
-    tip = int(ctx[dyn.CTX_TIP_BODY])
+    tip = int(ctx[CTX_TIP_BODY])
     if tip >= 0:
         _tip(ctx, W, s0, S[tip * STRIDE:], m)
     for k in range(nb - 1, -1, -1):
@@ -471,42 +519,43 @@ def _block(cst, ctx, Q, Vel, Acc, W, Tau, s0, m, S):
 
 
 @njit(cache=True, parallel=True)
-def rnea_batch(fb, ctx, Q, Vel, Acc, W):
+def rnea_batch(fb: FloatArray, ctx: FloatArray, Q: FloatArray, Vel: FloatArray, Acc: FloatArray,
+               W: FloatArray) -> FloatArray:
     """
     Return τ (N, n) = M a + c + g + J_tipᵀ w for a batch, the numbers of ``rnea_many``.
 
     Q, Vel, Acc are (N, n) C-contiguous float64 [rad | m, /s, /s²]; W is (N, 6) or (1, 6), the
     tip wrench (m, f) in the tip frame; ctx picks gravity and the tip (see pack_context). Raise
-    ValueError(NONFINITE_INPUT) on NaN/inf inputs, ArithmeticError(NONFINITE_OUTPUT) when τ is
-    not finite, ValueError(BAD_SHAPE) on mismatched shapes.
+    NonFiniteInput on NaN/inf inputs, NonFiniteResult when τ is not finite, BadShape on
+    mismatched shapes.
     """
     N, n = Q.shape
     nb = fb.shape[0]
     if (Vel.shape != Q.shape or Acc.shape != Q.shape or W.shape[1] != 6
             or (W.shape[0] != 1 and W.shape[0] != N)):
-        raise ValueError(BAD_SHAPE)
+        raise BadShape(BAD_SHAPE)
     cst = _constants(fb)
     read = np.zeros(n, dtype=np.bool_)
     for k in range(nb):
         src = int(cst[k, C_SRC])
         if src < 0 or src >= n:
-            raise ValueError(BAD_SHAPE)
+            raise BadShape(BAD_SHAPE)
         read[src] = True
     if not (_rows_finite(W, 0, min(1, W.shape[0])) and (read.all() or (
             _rows_finite(Q, 0, N) and _rows_finite(Vel, 0, N) and _rows_finite(Acc, 0, N)))):
         # The blocks check what they read: every column, as every joint has its own body.
-        raise ValueError(dyn.NONFINITE_INPUT)
+        raise NonFiniteInput()
     Tau = np.empty(Q.shape) if read.all() else np.zeros(Q.shape)
     nblocks = (N + BLOCK - 1) // BLOCK
-    chunks = min(nblocks, dyn.CHUNKS)
+    chunks = min(nblocks, CHUNKS)
     status = np.zeros(nblocks, dtype=np.int64)
     for c in prange(chunks):
         S = np.empty((nb + 2) * STRIDE)
         for i in range(c * nblocks // chunks, (c + 1) * nblocks // chunks):
             s0 = i * BLOCK
             status[i] = _block(cst, ctx, Q, Vel, Acc, W, Tau, s0, min(BLOCK, N - s0), S)
-    if np.any(status == 1):
-        raise ValueError(dyn.NONFINITE_INPUT)
-    if np.any(status == 2):
-        raise ArithmeticError(dyn.NONFINITE_OUTPUT)
+    if np.any(status == BLOCK_BAD_INPUT):
+        raise NonFiniteInput()
+    if np.any(status == BLOCK_BAD_RESULT):
+        raise NonFiniteResult()
     return Tau

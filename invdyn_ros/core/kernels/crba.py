@@ -8,14 +8,16 @@ joints like τ (mimic joints: M = Pᵀ M_body P); a = M⁻¹(τ − h) with h fr
 """
 from invdyn_ros.core.kernels.dynamics import (
     _ad_T_transpose_add, _all_finite, _joint_transforms, _rnea_body, _rnea_scratch, FASTMATH,
-    H0, I0, MASS, MUL, njit, NONFINITE_INPUT, NONFINITE_OUTPUT, NOT_POSITIVE_DEFINITE, PARENT,
-    prange, S0, SRC,
 )
+from invdyn_ros.core.kernels.jit import FloatArray, njit, prange
+from invdyn_ros.core.kernels.layout import H0, I0, MASS, MUL, PARENT, S0, SRC
+from invdyn_ros.core.kernels.status import NonFiniteInput, NonFiniteResult, NotPositiveDefinite
 import numpy as np
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _composite_add(R, p, k, mass, h, rot, par):
+def _composite_add(R: FloatArray, p: FloatArray, k: int, mass: FloatArray, h: FloatArray,
+                   rot: FloatArray, par: int) -> None:
     """
     Add body k's composite (m, h, I) about its origin into its parent's, in parent axes.
 
@@ -58,7 +60,7 @@ def _composite_add(R, p, k, mass, h, rot, par):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _crba_body(fb, q, M):
+def _crba_body(fb: FloatArray, q: FloatArray, M: FloatArray) -> None:
     """Composite-rigid-body mass matrix for one state into M (n, n), zeroed here."""
     nb = fb.shape[0]
     R = np.empty((nb, 3, 3))
@@ -113,32 +115,32 @@ def _crba_body(fb, q, M):
 
 
 @njit(cache=True)
-def crba_one(fb, q):
+def crba_one(fb: FloatArray, q: FloatArray) -> FloatArray:
     """Return the mass matrix M(q) (n, n) for one state."""
     if not _all_finite(q):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     M = np.empty((q.shape[0], q.shape[0]))
     _crba_body(fb, q, M)
     if not _all_finite(M):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
     return M
 
 
 @njit(cache=True, parallel=True)
-def crba_many(fb, Q):
+def crba_many(fb: FloatArray, Q: FloatArray) -> FloatArray:
     """Return mass matrices (N, n, n) for a batch (N, n)."""
     if not _all_finite(Q):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     M = np.empty((Q.shape[0], Q.shape[1], Q.shape[1]))
     for s in prange(Q.shape[0]):
         _crba_body(fb, Q[s], M[s])
     if not _all_finite(M):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
     return M
 
 
 @njit(cache=True)
-def _cholesky_solve(M, b, x):
+def _cholesky_solve(M: FloatArray, b: FloatArray, x: FloatArray) -> bool:
     """
     Solve M x = b for symmetric positive-definite M, overwriting M with its Cholesky factor.
 
@@ -174,7 +176,8 @@ def _cholesky_solve(M, b, x):
 
 
 @njit(cache=True)
-def _fd_body(fb, ctx, q, v, tau, w, out):
+def _fd_body(fb: FloatArray, ctx: FloatArray, q: FloatArray, v: FloatArray, tau: FloatArray,
+             w: FloatArray, out: FloatArray) -> bool:
     n = q.shape[0]
     h = np.empty(n)
     R, p, V, Vd, F, P = _rnea_scratch(fb.shape[0])
@@ -185,30 +188,32 @@ def _fd_body(fb, ctx, q, v, tau, w, out):
 
 
 @njit(cache=True)
-def fd_one(fb, ctx, q, v, tau, w):
+def fd_one(fb: FloatArray, ctx: FloatArray, q: FloatArray, v: FloatArray, tau: FloatArray,
+           w: FloatArray) -> FloatArray:
     """Return a = M⁻¹(τ − h − J_tipᵀ w) for one state (n,)."""
     if not (_all_finite(q) and _all_finite(v) and _all_finite(tau) and _all_finite(w)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     a = np.empty(q.shape[0])
     if not _fd_body(fb, ctx, q, v, tau, w, a):
-        raise ArithmeticError(NOT_POSITIVE_DEFINITE)
+        raise NotPositiveDefinite()
     if not _all_finite(a):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
     return a
 
 
 @njit(cache=True, parallel=True)
-def fd_many(fb, ctx, Q, Vel, Tau, W):
+def fd_many(fb: FloatArray, ctx: FloatArray, Q: FloatArray, Vel: FloatArray, Tau: FloatArray,
+            W: FloatArray) -> FloatArray:
     """Return accelerations (N, n) for a batch; W is (N, 6) or (1, 6)."""
     if not (_all_finite(Q) and _all_finite(Vel) and _all_finite(Tau) and _all_finite(W)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     nw = W.shape[0]
     Acc = np.empty(Q.shape)
     good = np.zeros(Q.shape[0], dtype=np.bool_)
     for s in prange(Q.shape[0]):
         good[s] = _fd_body(fb, ctx, Q[s], Vel[s], Tau[s], W[s % nw], Acc[s])
     if not good.all():
-        raise ArithmeticError(NOT_POSITIVE_DEFINITE)
+        raise NotPositiveDefinite()
     if not _all_finite(Acc):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
     return Acc

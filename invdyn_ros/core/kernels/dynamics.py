@@ -12,52 +12,25 @@ The kernels work on *bodies*: one per moving joint, mimic joints included, in to
 
 T_{k,p}(θ) = e^{−[𝒜_k]θ_k} M_{k,p}, the iterations are those of the lecture notes, generalised from
 chains to trees by parent indices, and body torques project onto actuated joints by
-τ[src] += mul·τ_k (virtual work). With numba the kernels are compiled once and cached on disk;
-without it (or with NUMBA_DISABLE_JIT=1) the same source runs in the interpreter and gives the
-same numbers, slowly.
+τ[src] += mul·τ_k (virtual work). The packed arrays' columns are those of ``layout``; a
+kernel fails by raising a class of ``status``. With numba the kernels are compiled once and
+cached on disk; without it (or with NUMBA_DISABLE_JIT=1) the same source runs in the
+interpreter and gives the same numbers, slowly.
 """
-from pathlib import Path
+from typing import Tuple
 
-from invdyn_ros.core.kernels.jitcache import invalidate_stale_cache
+from invdyn_ros.core.kernels.jit import FloatArray, HAVE_NUMBA, JIT, njit, prange
+from invdyn_ros.core.kernels.layout import (
+    AX0, CTX_DV0, CTX_PT0, CTX_RT0, CTX_TIP_BODY, G0, JTYPE, MUL, OFF, P0, pack_bodies,
+    pack_context, PARENT, R0, REVOLUTE, S0, SRC,
+)
+from invdyn_ros.core.kernels.status import NonFiniteInput, NonFiniteResult
 import numpy as np
 
-try:
-    from numba import config as _numba_config, njit, prange
-    HAVE_NUMBA = True
-    JIT = not _numba_config.DISABLE_JIT
-except ImportError:  # pragma: no cover - exercised by the no-compiler test in a subprocess
-    HAVE_NUMBA = False
-    JIT = False
-    prange = range
+# The kernels, and what their callers need with them (the packing, whether they are compiled).
+__all__ = ['fk_many', 'fk_one', 'HAVE_NUMBA', 'JIT', 'pack_bodies', 'pack_context', 'rnea_many',
+           'rnea_one']
 
-    def njit(*args, **kwargs):
-        """Stand in for numba.njit: return the Python function unchanged."""
-        if len(args) == 1 and callable(args[0]) and not kwargs:
-            return args[0]
-        return lambda func: func
-
-invalidate_stale_cache(Path(__file__).resolve().parent)
-
-# Columns of the packed per-body float array (see pack_bodies); *0 names a block's first column.
-R0, P0, AX0, G0 = 0, 9, 12, 15     # M_{k,parent}: R (row-major 3x3), p; unit axis; 𝒢 (6x6)
-MUL, OFF = 51, 52                  # θ_k = mul q[src] + off
-# Integer columns, stored as floats so that one array carries the whole model (fewer arguments
-# make a faster call from Python).
-PARENT, JTYPE, SRC = 53, 54, 55
-S0 = 56                            # the screw 𝒜_k = (a, 0) or (0, a)
-MASS, H0, I0 = 62, 63, 66          # 𝒢_k as m, first moment h = m c, rotational inertia I (3x3)
-N_FLOAT = 75
-R_HOME, P_HOME, AXIS = slice(R0, R0 + 9), slice(P0, P0 + 3), slice(AX0, AX0 + 3)
-G_SPATIAL, SCREW, INERTIA = slice(G0, G0 + 36), slice(S0, S0 + 6), slice(I0, I0 + 9)
-REVOLUTE, PRISMATIC = 0, 1
-# Entries of a context vector: the base acceleration 𝒱̇₀ = (0, −g) and the tip frame T_tip_body.
-CTX_RT0, CTX_PT0, CTX_TIP_BODY, N_CTX = 6, 15, 18, 19
-CTX_GRAV, CTX_R_TIP, CTX_P_TIP = slice(0, 6), slice(6, 15), slice(15, 18)
-
-# Messages the kernels raise (numba raises constant messages cheaply); the model maps them.
-NONFINITE_INPUT = 'non-finite input'
-NONFINITE_OUTPUT = 'non-finite result'
-NOT_POSITIVE_DEFINITE = 'mass matrix not positive definite'
 # Contraction (FMA), reassociation, no signed zeros, reciprocals: never the flags that let the
 # compiler assume finite values ('nnan', 'ninf', 'fast'), since the kernels test for NaN/inf.
 FASTMATH = {'contract', 'reassoc', 'nsz', 'arcp'}
@@ -65,40 +38,8 @@ FASTMATH = {'contract', 'reassoc', 'nsz', 'arcp'}
 CHUNKS = 64
 
 
-def pack_context(gravity, tip_body: int, T_tip_body) -> np.ndarray:
-    """Return the context vector for gravity (3,) [m/s²] and the tip frame (or tip_body -1)."""
-    ctx = np.zeros(N_CTX)
-    ctx[3:6] = -np.asarray(gravity, dtype=float)
-    T = np.asarray(T_tip_body, dtype=float)
-    ctx[CTX_R_TIP] = T[:3, :3].reshape(9)
-    ctx[CTX_P_TIP] = T[:3, 3]
-    ctx[CTX_TIP_BODY] = tip_body
-    return ctx
-
-
-def pack_bodies(parent, jtype, src, mul, off, axis, R_home, p_home, G) -> np.ndarray:
-    """Pack per-body arrays into one float64 (nb, 56) array for the kernels."""
-    nb = len(parent)
-    fb = np.zeros((nb, N_FLOAT))
-    fb[:, PARENT], fb[:, JTYPE], fb[:, SRC] = parent, jtype, src
-    fb[:, R_HOME] = np.asarray(R_home, dtype=float).reshape(nb, 9)
-    fb[:, P_HOME] = p_home
-    fb[:, AXIS] = axis
-    G = np.asarray(G, dtype=float).reshape(nb, 6, 6)
-    fb[:, G_SPATIAL] = G.reshape(nb, 36)
-    fb[:, MUL], fb[:, OFF] = mul, off
-    for k in range(nb):
-        start = S0 + 3 * int(jtype[k])
-        fb[k, start:start + 3] = axis[k]
-    # 𝒢 = [[I, [h]], [[h]ᵀ, m I₃]] about the body origin (inertia.spatial_inertia_at).
-    fb[:, MASS] = G[:, 3, 3]
-    fb[:, H0], fb[:, H0 + 1], fb[:, H0 + 2] = G[:, 2, 4], G[:, 0, 5], G[:, 1, 3]
-    fb[:, INERTIA] = G[:, :3, :3].reshape(nb, 9)
-    return fb
-
-
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _joint_transforms(fb, q, R, p):
+def _joint_transforms(fb: FloatArray, q: FloatArray, R: FloatArray, p: FloatArray) -> None:
     """Fill R[k], p[k] with T_{k,parent}(θ_k) = e^{−[𝒜_k]θ_k} M_{k,parent}."""
     for k in range(fb.shape[0]):
         th = fb[k, MUL] * q[int(fb[k, SRC])] + fb[k, OFF]
@@ -129,7 +70,8 @@ def _joint_transforms(fb, q, R, p):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _ad_T(R, p, k, x0, x1, x2, x3, x4, x5, out, j):
+def _ad_T(R: FloatArray, p: FloatArray, k: int, x0: float, x1: float, x2: float, x3: float,
+          x4: float, x5: float, out: FloatArray, j: int) -> None:
     """
     out[j] = [Ad_(R[k],p[k])] x for a twist x = (ω, v): (Rω, p × Rω + Rv).
 
@@ -145,7 +87,8 @@ def _ad_T(R, p, k, x0, x1, x2, x3, x4, x5, out, j):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _ad_T_transpose_add(R, p, k, f0, f1, f2, f3, f4, f5, out, j):
+def _ad_T_transpose_add(R: FloatArray, p: FloatArray, k: int, f0: float, f1: float, f2: float,
+                        f3: float, f4: float, f5: float, out: FloatArray, j: int) -> None:
     """out[j] += [Ad_(R[k],p[k])]ᵀ F for a wrench F = (m, f): (Rᵀ(m − p × f), Rᵀf)."""
     m0 = f0 - (p[k, 1] * f5 - p[k, 2] * f4)
     m1 = f1 - (p[k, 2] * f3 - p[k, 0] * f5)
@@ -156,7 +99,7 @@ def _ad_T_transpose_add(R, p, k, f0, f1, f2, f3, f4, f5, out, j):
 
 
 @njit(cache=True, inline='always')
-def _all_finite(x):
+def _all_finite(x: FloatArray) -> bool:
     for i in range(x.size):
         if not np.isfinite(x.flat[i]):
             return False
@@ -164,14 +107,17 @@ def _all_finite(x):
 
 
 @njit(cache=True, inline='always')
-def _rnea_scratch(nb):
+def _rnea_scratch(nb: int) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                    FloatArray, FloatArray]:
     """Allocate the RNEA's scratch once per call (or per chunk of a batch)."""
     return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 6)), np.empty((nb, 6)),
             np.empty((nb, 6)), np.empty(6))
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _rnea_body(fb, ctx, q, v, a, w, tau, R, p, V, Vd, F, P):
+def _rnea_body(fb: FloatArray, ctx: FloatArray, q: FloatArray, v: FloatArray, a: FloatArray,
+               w: FloatArray, tau: FloatArray, R: FloatArray, p: FloatArray, V: FloatArray,
+               Vd: FloatArray, F: FloatArray, P: FloatArray) -> None:
     """RNEA for one state into ``tau`` (n,), zeroed here, using the given scratch arrays."""
     nb = fb.shape[0]
     F[:, :] = 0.0
@@ -188,7 +134,8 @@ def _rnea_body(fb, ctx, q, v, a, w, tau, R, p, V, Vd, F, P):
                   Vd[par, 5], Vd, k)
         else:
             V[k, :] = 0.0
-            _ad_T(R, p, k, ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], Vd, k)
+            _ad_T(R, p, k, ctx[CTX_DV0], ctx[CTX_DV0 + 1], ctx[CTX_DV0 + 2], ctx[CTX_DV0 + 3],
+                  ctx[CTX_DV0 + 4], ctx[CTX_DV0 + 5], Vd, k)
         a0, a1, a2 = fb[k, S0], fb[k, S0 + 1], fb[k, S0 + 2]
         a3, a4, a5 = fb[k, S0 + 3], fb[k, S0 + 4], fb[k, S0 + 5]
         V[k, 0] += a0 * vk
@@ -246,7 +193,8 @@ def _rnea_body(fb, ctx, q, v, a, w, tau, R, p, V, Vd, F, P):
 
 
 @njit(cache=True)
-def rnea_one(fb, ctx, q, v, a, w, tau):
+def rnea_one(fb: FloatArray, ctx: FloatArray, q: FloatArray, v: FloatArray, a: FloatArray,
+             w: FloatArray, tau: FloatArray) -> None:
     """
     Write τ = M a + c + g + J_tipᵀ w for one state (n,) into tau; ctx picks gravity and tip.
 
@@ -254,18 +202,19 @@ def rnea_one(fb, ctx, q, v, a, w, tau):
     np.empty on this path.
     """
     if not (_all_finite(q) and _all_finite(v) and _all_finite(a) and _all_finite(w)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     R, p, V, Vd, F, P = _rnea_scratch(fb.shape[0])
     _rnea_body(fb, ctx, q, v, a, w, tau, R, p, V, Vd, F, P)
     if not _all_finite(tau):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
 
 
 @njit(cache=True, parallel=True)
-def rnea_many(fb, ctx, Q, Vel, Acc, W):
+def rnea_many(fb: FloatArray, ctx: FloatArray, Q: FloatArray, Vel: FloatArray, Acc: FloatArray,
+              W: FloatArray) -> FloatArray:
     """Return τ (N, n) for a batch; W is (N, 6) or (1, 6)."""
     if not (_all_finite(Q) and _all_finite(Vel) and _all_finite(Acc) and _all_finite(W)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput()
     Tau = np.empty(Q.shape)
     nw = W.shape[0]
     N = Q.shape[0]
@@ -275,12 +224,12 @@ def rnea_many(fb, ctx, Q, Vel, Acc, W):
         for s in range(c * N // chunks, (c + 1) * N // chunks):
             _rnea_body(fb, ctx, Q[s], Vel[s], Acc[s], W[s % nw], Tau[s], R, p, V, Vd, F, P)
     if not _all_finite(Tau):
-        raise ArithmeticError(NONFINITE_OUTPUT)
+        raise NonFiniteResult()
     return Tau
 
 
 @njit(cache=True, inline='always')
-def _fk_body(fb, q, R, p, T):
+def _fk_body(fb: FloatArray, q: FloatArray, R: FloatArray, p: FloatArray, T: FloatArray) -> None:
     """Fill T (nb, 4, 4) with every body frame's pose in the base frame for one state."""
     nb = fb.shape[0]
     _joint_transforms(fb, q, R, p)
@@ -307,7 +256,7 @@ def _fk_body(fb, q, R, p, T):
 
 
 @njit(cache=True)
-def fk_one(fb, q, body):
+def fk_one(fb: FloatArray, q: FloatArray, body: int) -> FloatArray:
     """Return T_base_body (4, 4) of one body for one state (n,), without waking threads."""
     nb = fb.shape[0]
     T = np.empty((nb, 4, 4))
@@ -316,7 +265,7 @@ def fk_one(fb, q, body):
 
 
 @njit(cache=True, parallel=True)
-def fk_many(fb, Q, body):
+def fk_many(fb: FloatArray, Q: FloatArray, body: int) -> FloatArray:
     """Return T_base_body (N, 4, 4) of one body for a batch of states (N, n)."""
     nb = fb.shape[0]
     out = np.empty((Q.shape[0], 4, 4))
