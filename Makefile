@@ -52,8 +52,12 @@ bench: $(STAMP)
 bags: $(STAMP)
 	$(PY) -m tools.make_bags
 
+# The ament linters (as tests), then mypy --strict on the rclpy-free layers (config: setup.cfg);
+# both run, and either failing fails the target.
+MYPY_PATHS := invdyn_ros/core invdyn_ros/description invdyn_ros/live invdyn_ros/errors.py
 lint: $(STAMP)
-	$(PY) -m pytest -q test/test_flake8.py test/test_pep257.py
+	$(PY) -m pytest -q -p no:cacheprovider test/lint/test_flake8.py test/lint/test_pep257.py; \
+	rc=$$?; $(PY) -m mypy --strict $(MYPY_PATHS) || rc=1; exit $$rc
 
 clean:
-	rm -rf build install log .pytest_cache
+	rm -rf build install log .pytest_cache .mypy_cache

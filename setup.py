@@ -9,6 +9,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(include=['invdyn_ros', 'invdyn_ros.*']),
+    # PEP 561: the package ships its type hints, so it is installed unzipped with py.typed.
+    package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -17,7 +19,7 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='invdyn_ros maintainers',
     maintainer_email='maintainers@invdyn-ros.invalid',
     description='RNEA inverse dynamics for ROS 2: feed-forward torques, gravity compensation, '

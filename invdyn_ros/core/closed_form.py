@@ -12,10 +12,14 @@ body joint rates (mimic joints):
 It shares only the model's arrays with the compiled kernels: the transforms come from the general
 matrix exponential of a screw, the sums from dense 6n x 6n algebra. Single states only.
 """
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, TYPE_CHECKING
 
 from invdyn_ros.core.spatial import ad, adjoint, exp6, make_T
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # a reference beside the model, not a part of it
+    from invdyn_ros.core.model import RobotModel
 
 
 class Stacked(NamedTuple):
@@ -30,7 +34,7 @@ class Stacked(NamedTuple):
     Ad_tip: np.ndarray  # (6nb, 6) stacks [Ad_T_{tip,k}]ᵀ in the tip body's block
 
 
-def stacked(model, q: np.ndarray) -> Stacked:
+def stacked(model: 'RobotModel', q: ArrayLike) -> Stacked:
     """Return 𝒲, ℒ, 𝒜, 𝒢, P and the base/tip blocks of ``model`` at joint positions q (n,)."""
     b = model.bodies
     nb, n = len(b.parent), model.nq
@@ -69,7 +73,8 @@ def _block_ad(stacked_twists: np.ndarray) -> np.ndarray:
     return out
 
 
-def inverse_dynamics(model, q, v, a, tip_wrench: Optional[np.ndarray] = None) -> np.ndarray:
+def inverse_dynamics(model: 'RobotModel', q: ArrayLike, v: ArrayLike, a: ArrayLike,
+                     tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
     """Return τ (n,) from the stacked closed form; same conventions as RobotModel."""
     s = stacked(model, q)
     nb = s.A.shape[1]
@@ -84,11 +89,13 @@ def inverse_dynamics(model, q, v, a, tip_wrench: Optional[np.ndarray] = None) ->
     ad_V = _block_ad(V)
     F_tip = np.zeros(6 * nb) if tip_wrench is None else s.Ad_tip @ np.asarray(tip_wrench, float)
     F = s.L.T @ (s.G @ V_dot - ad_V.T @ s.G @ V + F_tip)
-    return s.P.T @ (s.A.T @ F)
+    tau: np.ndarray = s.P.T @ (s.A.T @ F)
+    return tau
 
 
-def mass_matrix(model, q) -> np.ndarray:
+def mass_matrix(model: 'RobotModel', q: ArrayLike) -> np.ndarray:
     """Return M(q) = Pᵀ𝒜ᵀℒᵀ𝒢ℒ𝒜P (n, n) from the stacked closed form."""
     s = stacked(model, q)
     LAP = s.L @ s.A @ s.P
-    return LAP.T @ s.G @ LAP
+    M: np.ndarray = LAP.T @ s.G @ LAP
+    return M

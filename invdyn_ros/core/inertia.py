@@ -6,7 +6,7 @@ All quantities are SI: masses [kg], lengths [m], rotational inertias [kg m²]. A
 ``I_b`` is about a point (normally the centre of mass) with axes of frame {b}. Spatial inertias are
 6x6 with the (angular, linear) ordering of twists and wrenches.
 """
-from typing import Iterable, Tuple
+from typing import cast, Iterable, Tuple
 
 from invdyn_ros.core.spatial import adjoint, skew
 from invdyn_ros.errors import InertiaError
@@ -40,7 +40,8 @@ def sphere_inertia(mass: float, radius: float) -> np.ndarray:
 def rotated_inertia(I_b: np.ndarray, R_bc: np.ndarray) -> np.ndarray:
     """Return I_c = R_bcᵀ I_b R_bc: the same body's inertia expressed in a rotated frame {c}."""
     R_bc = np.asarray(R_bc, dtype=float)
-    return R_bc.T @ np.asarray(I_b, dtype=float) @ R_bc
+    I_c: np.ndarray = R_bc.T @ np.asarray(I_b, dtype=float) @ R_bc
+    return I_c
 
 
 def steiner(I_com: np.ndarray, mass: float, q: np.ndarray) -> np.ndarray:
@@ -50,7 +51,8 @@ def steiner(I_com: np.ndarray, mass: float, q: np.ndarray) -> np.ndarray:
     ``q`` [m] is given in the CoM-aligned frame; I_com is about the centre of mass.
     """
     q = np.asarray(q, dtype=float)
-    return np.asarray(I_com, dtype=float) + mass * (q @ q * np.eye(3) - np.outer(q, q))
+    I_q: np.ndarray = np.asarray(I_com, dtype=float) + mass * (q @ q * np.eye(3) - np.outer(q, q))
+    return I_q
 
 
 def compound(
@@ -65,11 +67,11 @@ def compound(
     """
     parts = [(float(m), np.asarray(c, dtype=float), np.asarray(inertia, dtype=float))
              for m, c, inertia in parts]
-    mass = sum(m for m, _, _ in parts)
+    mass: float = sum(m for m, _, _ in parts)
     if mass <= 0.0:
         # Massless parts may still carry rotational inertia (a flywheel approximation): keep it.
         return 0.0, np.zeros(3), sum((inertia for _, _, inertia in parts), np.zeros((3, 3)))
-    com = sum(m * c for m, c, _ in parts) / mass
+    com = cast(np.ndarray, sum(m * c for m, c, _ in parts) / mass)
     inertia = np.zeros((3, 3))
     for m, c, I_c in parts:
         inertia += steiner(I_c, m, c - com)
@@ -111,7 +113,8 @@ def spatial_inertia_at(mass: float, com: np.ndarray, I_com: np.ndarray) -> np.nd
 def transform_spatial_inertia(G_b: np.ndarray, T_ba: np.ndarray) -> np.ndarray:
     """Return 𝒢_a = [Ad_T_ba]ᵀ 𝒢_b [Ad_T_ba], the spatial inertia expressed in frame {a}."""
     Ad = adjoint(T_ba)
-    return Ad.T @ np.asarray(G_b, dtype=float) @ Ad
+    G_a: np.ndarray = Ad.T @ np.asarray(G_b, dtype=float) @ Ad
+    return G_a
 
 
 def check_inertia(mass: float, inertia: np.ndarray, where: str = '') -> None:

@@ -92,7 +92,7 @@ class RobotModel:
     """
 
     def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
-                 tip_link: Optional[str], gravity: Sequence[float],
+                 tip_link: Optional[str], gravity: ArrayLike,
                  body_joints: Sequence[str], parent: ArrayLike, jtype: ArrayLike,
                  src: ArrayLike, mul: ArrayLike, off: ArrayLike, axis: ArrayLike,
                  R_home: ArrayLike, p_home: ArrayLike, G: ArrayLike,
@@ -142,8 +142,9 @@ class RobotModel:
         ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
         """
         from invdyn_ros.description.urdf import model_from_urdf_string
-        return model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
-                                      gravity=gravity)
+        model: RobotModel = model_from_urdf_string(cls, xml, base_link=base_link,
+                                                   tip_link=tip_link, gravity=gravity)
+        return model
 
     @classmethod
     def from_urdf_file(cls, path: Union[str, 'os.PathLike[str]'], base_link: Optional[str] = None,
@@ -300,8 +301,10 @@ class RobotModel:
             for key, x in inputs.items():
                 finite = np.isfinite(x)
                 if not finite.all():
-                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else ()
-                    bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
+                    where = ''
+                    if x.ndim == 2:
+                        where = f' (first at row {np.flatnonzero(~finite.all(axis=-1))[0]})'
+                    bad.append(key + where)
             raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf') from None
         if isinstance(err, NotPositiveDefinite):
             raise DynamicsError(f'{what}: the mass matrix is not positive definite (a joint '
@@ -428,9 +431,11 @@ class RobotModel:
         if body < 0:
             return np.broadcast_to(T_body_link, (q.shape[0], 4, 4))
         if q.shape[0] == 1:  # the node's per-message case: no thread pool
-            return (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            pose: np.ndarray = (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            return pose
         with _BATCH_LOCK:
-            return dyn.fk_many(self._fb, q, body) @ T_body_link
+            poses: np.ndarray = dyn.fk_many(self._fb, q, body) @ T_body_link
+            return poses
 
     def frame_transform(self, q: ArrayLike, link: str) -> np.ndarray:
         """Return T_base_link (4x4) at the joint positions q (n,): link pose in the base frame."""

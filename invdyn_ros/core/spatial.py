@@ -34,7 +34,8 @@ def inv_T(T: np.ndarray) -> np.ndarray:
 def exp3(omega: np.ndarray, theta: float) -> np.ndarray:
     """Return e^{[ω]θ} for a unit axis ω and angle θ [rad] (Rodrigues' formula)."""
     W = skew(omega)
-    return np.eye(3) + np.sin(theta) * W + (1.0 - np.cos(theta)) * (W @ W)
+    R: np.ndarray = np.eye(3) + np.sin(theta) * W + (1.0 - np.cos(theta)) * (W @ W)
+    return R
 
 
 def exp6(screw: np.ndarray, theta: float) -> np.ndarray:

@@ -11,7 +11,9 @@ a [rad/s² | m/s²], τ [N m | N]; wrenches are (m [N m], f [N]).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, FrozenSet, NamedTuple, Optional, Sequence, Tuple, TYPE_CHECKING, Union
+from typing import (
+    Any, Dict, FrozenSet, NamedTuple, Optional, Sequence, Tuple, TYPE_CHECKING, TypeVar, Union,
+)
 
 from invdyn_ros.live.settings import Settings
 import numpy as np
@@ -121,7 +123,10 @@ def _listed(names: Sequence[str]) -> str:
     return shown + ', …' if len(names) > LISTED else shown
 
 
-def _remember(cache: dict, key, plan):
+_Plan = TypeVar('_Plan')
+
+
+def _remember(cache: Dict[Tuple[str, ...], _Plan], key: Tuple[str, ...], plan: _Plan) -> _Plan:
     if len(cache) >= PLAN_CACHE_SIZE:
         cache.clear()
     cache[key] = plan
@@ -167,7 +172,7 @@ def accel_plan(cfg: Config, key: Tuple[str, ...]) -> Union[AccelPlan, Refusal]:
                                           np.array(src, dtype=np.intp)))
 
 
-def accelerations(cfg: Config, msg) -> Union[np.ndarray, Refusal]:
+def accelerations(cfg: Config, msg: Any) -> Union[np.ndarray, Refusal]:
     """Return θ̈_d (n,) in model order from a trajectory_msgs/JointTrajectory, or a Refusal."""
     if not msg.points:
         return Refusal('malformed', 'no points')
@@ -195,7 +200,7 @@ def accelerations(cfg: Config, msg) -> Union[np.ndarray, Refusal]:
     return a
 
 
-def wrench(cfg: Config, msg) -> Union[Tuple[Optional[str], np.ndarray], Refusal]:
+def wrench(cfg: Config, msg: Any) -> Union[Tuple[Optional[str], np.ndarray], Refusal]:
     """
     Return (frame or None for the tip frame, (m, f)) from a geometry_msgs/WrenchStamped.
 

@@ -11,7 +11,7 @@ frame, inertia [kg m²] about the CoM in ``tip_link`` axes.
 from dataclasses import dataclass
 import math
 import re
-from typing import Any, Dict, Mapping, NamedTuple, Optional, Tuple, Union
+from typing import Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia
 from invdyn_ros.errors import InertiaError
@@ -158,10 +158,11 @@ def _timeout(value: Any, name: str) -> Union[float, str]:
 
 def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Payload], str]:
     com = _floats(values['payload.com'], 3, 'payload.com')
+    if isinstance(com, str):
+        return com
     inertia = _floats(values['payload.inertia'], 6, 'payload.inertia')
-    for checked in (com, inertia):
-        if isinstance(checked, str):
-            return checked
+    if isinstance(inertia, str):
+        return inertia
     # Finite but absurd numbers would overflow in the model instead of being refused here.
     if max(abs(x) for x in com) > MAX_PAYLOAD_COM:
         return (f'payload.com must be within {MAX_PAYLOAD_COM:g} m of the tip_link origin in '
@@ -182,7 +183,7 @@ def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Pa
         return str(err)
     if tip is None:
         return 'a payload needs tip_link, and tip_link is empty'
-    return mass, com, inertia
+    return mass, cast(Tuple[float, float, float], com), inertia
 
 
 def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
@@ -211,14 +212,16 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
         problem = topic_name_problem(topic)
         if problem:
             return f'effort_command_topic {topic!r} is not a valid topic name: {problem}'
-    timeouts = [_timeout(values[k], k) for k in ('acceleration_timeout', 'wrench_timeout')]
-    for checked in timeouts:
-        if isinstance(checked, str):
-            return checked
+    acceleration_timeout = _timeout(values['acceleration_timeout'], 'acceleration_timeout')
+    if isinstance(acceleration_timeout, str):
+        return acceleration_timeout
+    wrench_timeout = _timeout(values['wrench_timeout'], 'wrench_timeout')
+    if isinstance(wrench_timeout, str):
+        return wrench_timeout
     payload = _payload(values, tip)
     if isinstance(payload, str):
         return payload
-    return Settings(robot_description=text, base_link=base, tip_link=tip, gravity=gravity,
-                    joints=joints, effort_command_topic=topic,
-                    acceleration_timeout=timeouts[0], wrench_timeout=timeouts[1],
-                    payload=payload)
+    return Settings(robot_description=text, base_link=base, tip_link=tip,
+                    gravity=cast(Tuple[float, float, float], gravity), joints=joints,
+                    effort_command_topic=topic, acceleration_timeout=acceleration_timeout,
+                    wrench_timeout=wrench_timeout, payload=payload)

@@ -26,7 +26,7 @@ module's own tables (:data:`ROW` of the scratch, :data:`CONST` of the per-body c
 ``layout.Layout`` tables too. Without numba (or with NUMBA_DISABLE_JIT=1) the same source runs
 in the interpreter, slowly.
 """
-from typing import Tuple
+from typing import Callable, cast, Tuple
 
 from invdyn_ros.core.kernels.dynamics import CHUNKS, FASTMATH
 from invdyn_ros.core.kernels.jit import FloatArray, JIT, njit, prange
@@ -60,7 +60,7 @@ PITCH = BLOCK + 8
 STRIDE = ROW.width * PITCH
 # Compiled, unsigned offsets let LLVM see the address pattern; interpreted, plain ints avoid
 # numpy 1.x promoting uint64 + int to a float index.
-_U = np.uint64 if JIT else int
+_U = cast(Callable[[int], int], np.uint64 if JIT else int)
 
 
 Float3 = Tuple[float, float, float]

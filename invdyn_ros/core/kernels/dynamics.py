@@ -261,7 +261,8 @@ def fk_one(fb: FloatArray, q: FloatArray, body: int) -> FloatArray:
     nb = fb.shape[0]
     T = np.empty((nb, 4, 4))
     _fk_body(fb, q, np.empty((nb, 3, 3)), np.empty((nb, 3)), T)
-    return T[body].copy()
+    pose: FloatArray = T[body].copy()
+    return pose
 
 
 @njit(cache=True, parallel=True)

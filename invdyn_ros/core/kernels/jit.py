@@ -7,26 +7,25 @@ Without numba (not installed) ``njit`` returns each function unchanged and ``pra
 numba does the same itself. ``njit`` is typed to keep a kernel's signature, so that the type
 checker sees the annotated Python function a kernel is compiled from (numba has no stubs).
 """
-from typing import Any, Callable, cast, Optional, TypeVar
+from typing import Any, Callable, cast, Iterable, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
+
+__all__ = ['FloatArray', 'HAVE_NUMBA', 'JIT', 'njit', 'prange']
 
 FloatArray = NDArray[np.float64]
 """Every array a kernel reads or writes: float64, C-contiguous (joint indices included)."""
 
 _Function = TypeVar('_Function', bound=Callable[..., Any])
-_numba_njit: Optional[Callable[..., Any]]
 
 try:
-    from numba import config as _numba_config, njit as _numba_njit, prange
-    HAVE_NUMBA = True
-    JIT = not _numba_config.DISABLE_JIT
+    import numba as _numba
 except ImportError:  # pragma: no cover - exercised by the no-compiler tests in a subprocess
-    HAVE_NUMBA = False
-    JIT = False
-    _numba_njit = None
-    prange = range
+    _numba = None
+HAVE_NUMBA = _numba is not None
+JIT = HAVE_NUMBA and not _numba.config.DISABLE_JIT
+prange: Callable[[int], Iterable[int]] = range if _numba is None else _numba.prange
 
 
 def _unchanged(func: _Function) -> _Function:
@@ -36,6 +35,6 @@ def _unchanged(func: _Function) -> _Function:
 
 def njit(**options: Any) -> Callable[[_Function], _Function]:
     """Return numba's decorator for these options, or without numba one that changes nothing."""
-    if _numba_njit is None:
+    if _numba is None:
         return _unchanged
-    return cast(Callable[[_Function], _Function], _numba_njit(**options))
+    return cast(Callable[[_Function], _Function], _numba.njit(**options))
