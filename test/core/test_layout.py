@@ -11,7 +11,7 @@ from pathlib import Path
 from invdyn_ros import RobotModel
 from invdyn_ros.core.inertia import spatial_inertia_at, steiner
 from invdyn_ros.core.kernels import batch, layout
-from invdyn_ros.core.kernels.layout import BODY, CTX, Field, Layout
+from invdyn_ros.core.kernels.layout import BODY, CONST, CTX, Field, Layout, ROW
 import numpy as np
 import pytest
 
@@ -22,8 +22,8 @@ CASES = [(p.stem, None, False) for p in sorted(URDF_DIR.glob('*.urdf'))] + [
 INTEGER = ('parent', 'jtype', 'src')
 
 
-@pytest.mark.parametrize('layout_table', [BODY, CTX, batch.ROW, batch.CONST],
-                         ids=['BODY', 'CTX', 'batch.ROW', 'batch.CONST'])
+@pytest.mark.parametrize('layout_table', [BODY, CTX, ROW, CONST],
+                         ids=['BODY', 'CTX', 'ROW', 'CONST'])
 def test_columns_tile_the_row_in_table_order(layout_table):
     column = 0
     for f in layout_table.fields:
@@ -45,7 +45,13 @@ def test_the_kernels_constants_are_the_tables_columns():
     for const, name in ctx.items():
         assert getattr(layout, const) == CTX.start(name), const
     assert layout.N_CTX == CTX.width == 19
-    assert batch.STRIDE == batch.ROW.width * batch.PITCH and batch.N_CONST == batch.CONST.width
+    assert batch.STRIDE == ROW.width * batch.PITCH and batch.N_CONST == CONST.width
+    assert batch.C_MASS == CONST.start('mass') and int(batch.O_TH) == ROW.start('th') * batch.PITCH
+    # What the batch kernel's loops assume of its tables (copies of 12 twist quantities, one loop
+    # over the R(θ) and p(θ) coefficients).
+    assert ROW.start('PD') == ROW.start('PV') + 6 and ROW.start('SD') == ROW.start('SV') + 6
+    assert CONST.start('A1') - CONST.start('A0') == CONST.start('A2') - CONST.start('A1') == 9
+    assert CONST.start('b1') - CONST.start('b0') == CONST.start('b2') - CONST.start('b1') == 3
 
 
 @pytest.mark.parametrize('name, tip, payload', CASES)

@@ -21,10 +21,10 @@ used as [[I, [h]], [[h]ᵀ, m 1]]. A block's sines and cosines come from a branc
 Cody–Waite reduction with the fdlibm polynomials (within an ulp of libm); beyond
 ``SIN_LIMIT`` [rad], where that reduction loses accuracy, libm's np.sin/np.cos take over.
 
-Columns of ``fb`` and ``ctx`` are those of ``layout``, failures those of ``status``; this
-module's own tables (:data:`ROW` of the scratch, :data:`CONST` of the per-body constants) are
-``layout.Layout`` tables too. Without numba (or with NUMBA_DISABLE_JIT=1) the same source runs
-in the interpreter, slowly.
+Columns of ``fb`` and ``ctx`` are those of ``layout``, failures those of ``status``; so are the
+tables of this kernel's scratch row (``layout.ROW``) and per-body constants (``layout.CONST``),
+from which the offsets and columns below are derived. Without numba (or with
+NUMBA_DISABLE_JIT=1) the same source runs in the interpreter, slowly.
 """
 from typing import Callable, cast, Tuple
 
@@ -32,8 +32,8 @@ from invdyn_ros.core.kernels.dynamics import CHUNKS, FASTMATH
 from invdyn_ros.core.kernels.jit import FloatArray, JIT, njit, prange
 from invdyn_ros.core.kernels.jit import HAVE_NUMBA  # noqa: F401 (asked of this module too)
 from invdyn_ros.core.kernels.layout import (
-    AX0, CTX_DV0, CTX_PT0, CTX_RT0, CTX_TIP_BODY, Field, H0, I0, JTYPE, Layout, MASS, MUL, OFF,
-    P0, PARENT, R0, REVOLUTE, S0, SRC,
+    AX0, CONST, CTX_DV0, CTX_PT0, CTX_RT0, CTX_TIP_BODY, H0, I0, JTYPE, MASS, MUL, OFF, P0, PARENT,
+    R0, REVOLUTE, ROW, S0, SRC,
 )
 from invdyn_ros.core.kernels.status import (
     BadShape, BLOCK_BAD_INPUT, BLOCK_BAD_RESULT, BLOCK_DONE, NonFiniteInput, NonFiniteResult,
@@ -41,19 +41,6 @@ from invdyn_ros.core.kernels.status import (
 import numpy as np
 
 BLOCK = 128                  # samples per block (64..256 measure alike; 128 leaves L2 room)
-# A body's row of the flat scratch: each quantity is a run of BLOCK samples.
-ROW = Layout((
-    Field('R', (9,), 'R_{k,p}(θ), row-major'),
-    Field('p', (3,), 'p_{k,p}(θ) [m]'),
-    Field('F', (6,), 'ℱ_k'),
-    Field('PV', (6,), "the parent's 𝒱 (input); PD must follow it"),
-    Field('PD', (6,), "the parent's 𝒱̇ (input)"),
-    Field('SV', (6,), '𝒱_k kept for later, non-adjacent children; SD must follow it'),
-    Field('SD', (6,), '𝒱̇_k kept likewise'),
-    Field('Y', (6,), '[Ad_T]ᵀ ℱ_k for a non-adjacent parent'),
-    Field('sin', (), 'sin θ_k'), Field('cos', (), 'cos θ_k'), Field('th', (), 'θ_k'),
-    Field('vj', (), 'θ̇_k'), Field('aj', (), 'θ̈_k'), Field('tk', (), 'mul_k τ_k'),
-))
 # Quantities sit PITCH apart: at a power-of-two distance the ~40 streams of a loop would share
 # a few L1 cache sets. Row k of the flat scratch is at k * STRIDE.
 PITCH = BLOCK + 8
@@ -79,7 +66,6 @@ O_R, O_P, O_F, O_PV, O_PD, O_SV, O_SD, O_Y = (_offsets(name) for name in (
     'R', 'p', 'F', 'PV', 'PD', 'SV', 'SD', 'Y'))
 O_SIN, O_COS, O_TH, O_VJ, O_AJ, O_TK = (_offsets(name)[0] for name in (
     'sin', 'cos', 'th', 'vj', 'aj', 'tk'))
-assert ROW.start('PD') == ROW.start('PV') + 6 and ROW.start('SD') == ROW.start('SV') + 6
 O_TWISTS = tuple(_U(i * PITCH) for i in range(12))    # 12 quantities from O_PV or O_SV on
 PV0, SV0 = int(O_PV[0]), int(O_SV[0])                # where _copy_twists' views start
 O_HERE, O_NEXT = _U(0), _U(STRIDE)                  # a view's own row, the next row
@@ -88,27 +74,12 @@ O_NV = tuple(O_NEXT + o for o in O_PV)
 O_ND = tuple(O_NEXT + o for o in O_PD)
 BAD_SHAPE = 'rnea_batch: Q, Vel, Acc must share a shape (N, n), W be (N, 6) or (1, 6)'
 
-# The per-body constant table (see _constants), one row per body.
-CONST = Layout((
-    Field('A0', (3, 3), 'R(θ) = A0 + cosθ A1 + sinθ A2, row-major; A1, A2 must follow'),
-    Field('A1', (3, 3), ''), Field('A2', (3, 3), ''),
-    Field('b0', (3,), 'p(θ) = b0 + cosθ b1 + sinθ b2 + θ b3 [m]; b1, b2 must follow'),
-    Field('b1', (3,), ''), Field('b2', (3,), ''), Field('b3', (3,), ''),
-    Field('screw', (6,), '𝒜_k'),
-    Field('I', (3, 3), '𝒢_k as I, h = m c and m (about the origin of {k})'),
-    Field('h', (3,), ''), Field('mass', (), ''),
-    Field('mul', (), ''), Field('off', (), ''),
-    Field('parent', (), '', integer=True), Field('src', (), '', integer=True),
-    Field('keep', (), '1 if a later child, not body k + 1, needs 𝒱_k, 𝒱̇_k'),
-    Field('first', (), '1 if no later body adds to τ[src_k]'),
-))
 C_A0, C_A1, C_A2, C_B0, C_B1, C_B2, C_B3 = (CONST.start(name) for name in (
     'A0', 'A1', 'A2', 'b0', 'b1', 'b2', 'b3'))
 C_SCREW, C_I, C_H, C_MASS, C_MUL, C_OFF, C_PAR, C_SRC, C_KEEP, C_FIRST = (
     CONST.start(name) for name in ('screw', 'I', 'h', 'mass', 'mul', 'off', 'parent', 'src',
                                    'keep', 'first'))
 N_CONST = CONST.width
-assert C_A2 - C_A1 == C_A1 - C_A0 == 9 and C_B2 - C_B1 == C_B1 - C_B0 == 3
 
 # Beyond this |θ| [rad] the three-part reduction is no longer accurate to an ulp.
 SIN_LIMIT = 1.0e5

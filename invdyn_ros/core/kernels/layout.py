@@ -11,6 +11,9 @@ arguments:
 * ``ctx`` (CTX.width,): what one model's calls differ in: the base acceleration 𝒱̇₀ = (0, −g)
   and the tip frame (full dynamics, gravity only, velocity products only).
 
+The batch kernel's scratch row (:data:`ROW`) and per-body constants (:data:`CONST`) are laid
+out by tables here too.
+
 A :class:`Layout` derives each field's first column and width from the table. numba reads
 module-level ints as compile-time constants, so the module binds every first column to a
 plain int below (``R0``, ``MUL``, ``CTX_TIP_BODY``, ...); the kernels use only those.
@@ -131,6 +134,42 @@ N_FLOAT = BODY.width
 CTX_DV0, CTX_RT0, CTX_PT0, CTX_TIP_BODY = (CTX.start(n) for n in ('dV0', 'R_tip', 'p_tip',
                                                                   'tip_body'))
 N_CTX = CTX.width
+
+# The batch kernel's (``batch``) own tables. Its scratch holds, per body, ROW's quantities, each
+# a run of samples; its per-body constants are a CONST row, built from ``fb`` by the kernel.
+ROW = Layout((
+    Field('R', (9,), 'R_{k,p}(θ), row-major'),
+    Field('p', (3,), 'p_{k,p}(θ) [m]'),
+    Field('F', (6,), 'ℱ_k'),
+    Field('PV', (6,), "the parent's 𝒱 (input); PD must follow it"),
+    Field('PD', (6,), "the parent's 𝒱̇ (input)"),
+    Field('SV', (6,), '𝒱_k kept for later, non-adjacent children; SD must follow it'),
+    Field('SD', (6,), '𝒱̇_k kept likewise'),
+    Field('Y', (6,), '[Ad_T]ᵀ ℱ_k for a non-adjacent parent'),
+    Field('sin', (), 'sin θ_k'), Field('cos', (), 'cos θ_k'), Field('th', (), 'θ_k'),
+    Field('vj', (), 'θ̇_k'), Field('aj', (), 'θ̈_k'), Field('tk', (), 'mul_k τ_k'),
+))
+"""A body's row of the batch kernel's scratch (one quantity per column)."""
+CONST = Layout((
+    Field('A0', (3, 3), 'R(θ) = A0 + cosθ A1 + sinθ A2, row-major; A1, A2 must follow'),
+    Field('A1', (3, 3), 'cosθ coefficient of R(θ)'),
+    Field('A2', (3, 3), 'sinθ coefficient of R(θ)'),
+    Field('b0', (3,), 'p(θ) = b0 + cosθ b1 + sinθ b2 + θ b3 [m]; b1, b2 must follow'),
+    Field('b1', (3,), 'cosθ coefficient of p(θ) [m]'),
+    Field('b2', (3,), 'sinθ coefficient of p(θ) [m]'),
+    Field('b3', (3,), 'θ coefficient of p(θ): −a for a prismatic joint'),
+    Field('screw', (6,), '𝒜_k'),
+    Field('I', (3, 3), 'rotational inertia about the origin of {k} [kg m²]'),
+    Field('h', (3,), 'first moment h = m c [kg m]'),
+    Field('mass', (), 'm [kg]'),
+    Field('mul', (), 'θ_k = mul q[src] + off: multiplier'),
+    Field('off', (), 'θ_k = mul q[src] + off: offset [rad | m]'),
+    Field('parent', (), 'parent body, −1 for the base', integer=True),
+    Field('src', (), 'index into q of the joint driving the body', integer=True),
+    Field('keep', (), '1 if a later child, not body k + 1, needs 𝒱_k, 𝒱̇_k'),
+    Field('first', (), '1 if no later body adds to τ[src_k]'),
+))
+"""A row of the batch kernel's per-body constants."""
 
 
 def inertial_parameters(G: ArrayLike) -> Tuple[FloatArray, FloatArray, FloatArray]:
