@@ -2,7 +2,7 @@
 """
 Write bags/README.md from the bags themselves: robot, duration, rates, topics, how made.
 
-Run by make_bags.py after recording, or alone: `python bags/describe.py`.
+Run by tools/make_bags.py after recording, or alone: `python -m tools.make_bags --readme-only`.
 """
 from pathlib import Path
 
@@ -102,8 +102,3 @@ def write_readme(specs, out_dir: Path = BAGS) -> str:
     text = '\n'.join(parts)
     (out_dir / 'README.md').write_text(text)
     return text
-
-
-if __name__ == '__main__':
-    from tools.make_bags import SPECS
-    print(write_readme(SPECS))

@@ -151,7 +151,12 @@ def main() -> int:
     parser.add_argument('--domain-id', type=int,
                         default=int(os.environ.get('ROS_DOMAIN_ID', '61')))
     parser.add_argument('--out-dir', type=Path, default=ROOT / 'bags')
+    parser.add_argument('--readme-only', action='store_true',
+                        help='only rewrite bags/README.md from the bags already there')
     args = parser.parse_args()
+    if args.readme_only:
+        print(write_readme(SPECS, args.out_dir))
+        return 0
     os.environ.update(ros_env(args.domain_id))
     specs = [s for s in SPECS if not args.names or s.name in args.names]
     for spec in specs:
