@@ -5,25 +5,28 @@ invdyn_ros: RNEA inverse dynamics from a URDF, for ROS 2 nodes and offline bag c
 The layers are subpackages, each importing only from those above it in this list: ``core``
 (numpy and numba), ``description`` (URDF and parameter files into a core model), ``live`` (the
 rclpy-free logic the node and the bag tools share), then ``node`` (rclpy), ``bag`` (rosbags,
-mcap) and ``cli``. ``RobotModel`` is loaded on first use, so that importing the errors or the
+mcap) and ``cli``. ``RobotModel`` and ``ModelParameters`` are loaded on first use, so that importing the errors or the
 description layer does not load numba.
 """
 from typing import Any
 
 from invdyn_ros.errors import (
-    BagError, DynamicsError, InertiaError, InvdynError, StateError, URDFError,
+    BagError, DynamicsError, InertiaError, InvdynError, ParametersError, StateError, URDFError,
 )
 
 __all__ = [
-    'BagError', 'DynamicsError', 'InertiaError', 'InvdynError', 'RobotModel', 'StateError',
-    'URDFError',
+    'BagError', 'DynamicsError', 'InertiaError', 'InvdynError', 'ModelParameters',
+    'ParametersError', 'RobotModel', 'StateError', 'URDFError',
 ]
 __version__ = '0.1.0'
 
 
 def __getattr__(name: str) -> Any:
-    """Load ``RobotModel`` (and with it the compiled kernels) when it is first asked for."""
+    """Load ``RobotModel`` (with the kernels) or ``ModelParameters`` when first asked for."""
     if name == 'RobotModel':
         from invdyn_ros.core.model import RobotModel
         return RobotModel
+    if name == 'ModelParameters':
+        from invdyn_ros.description.parameters import ModelParameters
+        return ModelParameters
     raise AttributeError(f'module {__name__!r} has no attribute {name!r}')

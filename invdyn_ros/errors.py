@@ -24,3 +24,7 @@ class DynamicsError(InvdynError, ArithmeticError):
 
 class BagError(InvdynError):
     """A bag that is missing, corrupt, truncated or lacks what was asked of it."""
+
+
+class ParametersError(InvdynError, ValueError):
+    """A model-parameters file (or value) that cannot be applied; names file, item and field."""
