@@ -5,8 +5,8 @@ invdyn_ros: RNEA inverse dynamics from a URDF, for ROS 2 nodes and offline bag c
 The layers are subpackages, each importing only from those above it in this list: ``core``
 (numpy and numba), ``description`` (URDF and parameter files into a core model), ``live`` (the
 rclpy-free logic the node and the bag tools share), then ``node`` (rclpy), ``bag`` (rosbags,
-mcap) and ``cli``. ``RobotModel`` and ``ModelParameters`` are loaded on first use, so that importing the errors or the
-description layer does not load numba.
+mcap) and ``cli``. ``RobotModel`` and ``ModelParameters`` are loaded on first use, so that
+importing the errors or the description layer does not load numba.
 """
 from typing import Any
 

@@ -211,3 +211,58 @@ def _link(item: Any, where: str) -> LinkInertial:
     except InertiaError as err:
         raise ParametersError(str(err)) from None
     return link
+
+
+_DRAKE = '{http://drake.mit.edu}'
+
+
+def from_urdf(xml: Union[str, bytes], where: str = 'URDF') -> ModelParameters:
+    """
+    Return the joint terms a URDF states: ``<dynamics damping friction>`` and Drake's rotor tags.
+
+    ``<joint><dynamics damping="d" friction="f"/>`` gives viscous = d [N m s/rad | N s/m] and
+    coulomb = f [N m | N]; Drake's ``<transmission><actuator><drake:rotor_inertia value="J"/>
+    <drake:gear_ratio value="r"/>`` on a joint gives armature = r²·J. Only movable joints count.
+    Values are checked as in a parameters file; errors name the joint and the attribute.
+    """
+    from invdyn_ros.description.xmlsafe import parse_xml
+    root = parse_xml(xml)
+    robot = root.get('name') or ''
+    found: Dict[str, Dict[str, float]] = {}
+    for joint in root.iter('joint'):
+        name, dyn = joint.get('name') or '', joint.find('dynamics')
+        if dyn is None or joint.get('type') in (None, 'fixed'):
+            continue
+        here = f"{where}: joint '{name}' <dynamics>"
+        values = found.setdefault(name, {})
+        for attr, key in (('damping', 'viscous'), ('friction', 'coulomb')):
+            if dyn.get(attr) is not None:
+                values[key] = _number(_float_attr(dyn.get(attr), f'{here} {attr}'),
+                                      f'{here} {attr}', 0.0)
+    for trans in root.iter('transmission'):
+        joint, actuator = trans.find('joint'), trans.find('actuator')
+        if joint is None or actuator is None:
+            continue
+        inertia = actuator.find(f'{_DRAKE}rotor_inertia')
+        ratio = actuator.find(f'{_DRAKE}gear_ratio')
+        if inertia is None:
+            continue
+        here = f"{where}: transmission '{trans.get('name')}'"
+        rotor = _number(_float_attr(inertia.get('value'), f'{here} drake:rotor_inertia'),
+                        f'{here} drake:rotor_inertia', 0.0)
+        gear = 1.0
+        if ratio is not None:
+            gear = _number(_float_attr(ratio.get('value'), f'{here} drake:gear_ratio'),
+                           f'{here} drake:gear_ratio')
+        found.setdefault(joint.get('name') or '', {})['armature'] = gear * gear * rotor
+    joints = {name: JointParameters(
+        friction=Friction(coulomb=v.get('coulomb', 0.0), viscous=v.get('viscous', 0.0)),
+        armature=v.get('armature', 0.0)) for name, v in found.items()}
+    return ModelParameters(robot=robot, joints=joints, source=f'{where} <dynamics>')
+
+
+def _float_attr(text: Optional[str], where: str) -> float:
+    try:
+        return float(text if text is not None else '')
+    except ValueError:
+        raise ParametersError(f'{where}: must be a number, got {text!r}') from None

@@ -109,3 +109,40 @@ def test_unreadable_and_not_yaml(tmp_path):
     top = _write(tmp_path, [1, 2], 'list.yaml')
     with pytest.raises(ParametersError, match='expected a mapping'):
         ModelParameters.from_yaml(top)
+
+
+DYN_URDF = """<robot name="two" xmlns:drake="http://drake.mit.edu">
+  <link name="base"/><link name="l1"><inertial><mass value="1"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="l2"><inertial><mass value="1"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+    <dynamics damping="0.7" friction="0.2"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <transmission name="t2"><joint name="j2"/>
+    <actuator name="m2"><drake:rotor_inertia value="2e-5"/><drake:gear_ratio value="100"/>
+    </actuator></transmission>
+</robot>"""
+
+
+def test_urdf_dynamics_and_drake_rotor_tags():
+    from invdyn_ros.description.parameters import from_urdf
+    params = from_urdf(DYN_URDF)
+    assert params.robot == 'two'
+    assert params.joints['j1'] == JointParameters(Friction(coulomb=0.2, viscous=0.7), 0.0)
+    assert params.joints['j2'].armature == pytest.approx(100 ** 2 * 2e-5, rel=1e-15)
+    assert params.joints['j2'].friction == Friction()
+
+
+@pytest.mark.parametrize('bad, message', [
+    ('damping="0.7"', "joint 'j1' <dynamics> damping: must be >= 0"),
+    ('friction="0.2"', "joint 'j1' <dynamics> friction: must be a number"),
+])
+def test_urdf_dynamics_bad_values(bad, message):
+    from invdyn_ros.description.parameters import from_urdf
+    xml = DYN_URDF.replace(bad, bad.split('=')[0] + ('="-1"' if 'damping' in bad else '="x"'))
+    with pytest.raises(ParametersError) as err:
+        from_urdf(xml)
+    assert message in str(err.value)
