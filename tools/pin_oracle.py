@@ -257,6 +257,14 @@ class PinOracle:
         pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))
         return self.data.oMf[self.model.getFrameId(link, pin.BODY)].homogeneous.copy()
 
+    def set_armature(self, armature) -> None:
+        """Set model.armature from (n,) values [kg m² | kg] in the oracle's joint order."""
+        arm = np.zeros(self.model.nv)
+        for j, name in enumerate(self.joint_names):
+            arm[self.model.idx_vs[self.model.getJointId(name)]] = armature[j]
+        self.model.armature = arm
+        self.data = self.model.createData()
+
     def add_payload(self, link: str, mass: float, com, inertia6) -> None:
         """Add a rigid load: mass [kg], com [m] in the link frame, inertia6 about the CoM."""
         ixx, ixy, ixz, iyy, iyz, izz = inertia6

@@ -6,14 +6,17 @@ Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [
 dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
 """
 import threading
-from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Mapping, NamedTuple, Optional, Protocol, Sequence, Tuple, Union
 
-from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform_spatial_inertia
+from invdyn_ros.core.inertia import (
+    check_inertia, compound, rotated_inertia, spatial_inertia_at, transform_spatial_inertia,
+)
 from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.spatial import inv_T
-from invdyn_ros.errors import DynamicsError, InertiaError, StateError
+from invdyn_ros.errors import DynamicsError, InertiaError, ParametersError, StateError
 import numpy as np
 
 _IDENTITY4 = np.eye(4)
@@ -46,6 +49,19 @@ class BodyArrays(NamedTuple):
     G: np.ndarray
     tip_body: int
     T_tip_body: np.ndarray
+
+
+Part = Tuple[float, np.ndarray, np.ndarray]
+"""(mass [kg], com (3,) [m], I_com (3, 3) [kg m²]) of a rigid part in a body's frame."""
+
+
+class Parameters(Protocol):
+    """What :meth:`RobotModel.with_parameters` reads (``invdyn_ros.ModelParameters``)."""
+
+    robot: str
+    joints: Mapping[str, Any]
+    links: Mapping[str, Any]
+    source: Optional[str]
 
 
 def _frozen(x: np.ndarray) -> np.ndarray:
@@ -89,7 +105,9 @@ class RobotModel:
                  body_joints: Sequence[str], parent, jtype, src, mul, off, axis, R_home, p_home,
                  G, link_frames: Dict[str, Tuple[int, np.ndarray]],
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
-                 G_unloaded=None) -> None:
+                 G_unloaded=None, parameters: Optional[Parameters] = None,
+                 joint_terms_: Optional[np.ndarray] = None,
+                 link_inertials: Optional[Mapping[str, Optional[Part]]] = None) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -102,6 +120,13 @@ class RobotModel:
         self._G = _frozen(G)
         self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
         self._payload = payload
+        self._parameters = parameters
+        # Each modelled link's (mass, com, I_com) in its body's frame as the URDF gives it (None:
+        # massless), so that a parameters file can replace one and the body be lumped again.
+        self._link_inertials = dict(link_inertials or {})
+        # (n, 5) per-joint armature and friction (joint_terms), or None: a model without them
+        # never calls those kernels.
+        self._jt = joint_terms_
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
         self._fb = dyn.pack_bodies(G=self._G, **self._parts)
@@ -124,24 +149,33 @@ class RobotModel:
     @classmethod
     def from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
                          tip_link: Optional[str] = None,
-                         gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+                         gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                         urdf_dynamics: bool = False) -> 'RobotModel':
         """
         Build a model from URDF text; raise URDFError naming the culprit on bad input.
 
         ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
+        ``urdf_dynamics``: take joint friction from ``<dynamics damping friction>`` and armature
+        from Drake's rotor tags (off by default: many URDFs carry simulation values there).
         """
         from invdyn_ros.description.urdf import model_from_urdf_string
-        return model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
-                                      gravity=gravity)
+        model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
+                                       gravity=gravity)
+        if urdf_dynamics:
+            from invdyn_ros.description.parameters import from_urdf
+            model = model.with_parameters(from_urdf(xml))
+        return model
 
     @classmethod
     def from_urdf_file(cls, path, base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
-                       gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+                       gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                       urdf_dynamics: bool = False) -> 'RobotModel':
         """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
         from invdyn_ros.description.urdf import read_urdf_file
         return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
-                                    tip_link=tip_link, gravity=gravity)
+                                    tip_link=tip_link, gravity=gravity,
+                                    urdf_dynamics=urdf_dynamics)
 
     def with_payload(self, mass: float, com: Sequence[float],
                      inertia: Sequence[float]) -> 'RobotModel':
@@ -176,7 +210,65 @@ class RobotModel:
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
-            **self._parts)
+            parameters=self._parameters, joint_terms_=self._jt,
+            link_inertials=self._link_inertials, **self._parts)
+
+    def with_parameters(self, params: Parameters) -> 'RobotModel':
+        """
+        Return a copy with the joint friction and armature of ``params`` (ModelParameters).
+
+        Joints ``params`` does not name get none; this model is unchanged. Raise
+        ParametersError, naming the source, for another robot or a joint the model does not
+        actuate. (Link inertials of ``params.links`` are applied by ``from_urdf_*``.)
+        """
+        where = params.source or 'model parameters'
+        if params.robot != self._robot_name:
+            raise ParametersError(f"{where}: robot '{params.robot}' is not this model's robot "
+                                  f"'{self._robot_name}'")
+        index = {name: j for j, name in enumerate(self._joint_names)}
+        jt = np.zeros((len(index), joint_terms.N_TERMS))
+        jt[:, joint_terms.INV_SCALE] = 1.0
+        for name, joint in params.joints.items():
+            if name not in index:
+                what = ('a mimic joint (give its terms to the joint it follows)'
+                        if name in self._body_joints else 'not an actuated joint of the model')
+                raise ParametersError(f'{where}: joints.{name}: {what}')
+            f = joint.friction
+            jt[index[name]] = (joint.armature, f.coulomb, f.viscous, f.offset,
+                               1.0 / f.velocity_scale)
+        unused = not np.any(jt[:, :joint_terms.INV_SCALE])
+        G = self._lumped(params.links, where)
+        model = RobotModel(
+            robot_name=self._robot_name, joint_names=self._joint_names,
+            base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
+            body_joints=self._body_joints, link_frames=self._link_frames, G=G,
+            parameters=params, joint_terms_=None if unused else _frozen(jt),
+            link_inertials=self._link_inertials, **self._parts)
+        if self._payload is None:
+            return model
+        mass, com, I_com = self._payload
+        return model.with_payload(mass, com, I_com[np.triu_indices(3)])
+
+    def _lumped(self, links: Mapping[str, Any], where: str) -> np.ndarray:
+        """Return the bodies' payload-free 𝒢 with the inertials of ``links`` for the URDF's."""
+        parts: Dict[int, list] = {}
+        for name, part in self._link_inertials.items():
+            body, T_body_link = self._link_frames[name]
+            if name in links:
+                li = links[name]
+                R, p = T_body_link[:3, :3], T_body_link[:3, 3]
+                part = (float(li.mass), R @ np.asarray(li.com) + p,
+                        rotated_inertia(li.matrix(), R.T))
+            if part is not None and body >= 0:
+                parts.setdefault(body, []).append(part)
+        unknown = sorted(set(links) - set(self._link_inertials))
+        if unknown:
+            raise ParametersError(f'{where}: links.{unknown[0]}: not a modelled link of robot '
+                                  f"'{self._robot_name}'")
+        if not links:
+            return self._G_unloaded
+        return np.array([spatial_inertia_at(*compound(parts[k])) if k in parts
+                         else np.zeros((6, 6)) for k in range(len(self._body_joints))])
 
     # ------------------------------------------------------------------ description
     @property
@@ -232,6 +324,18 @@ class RobotModel:
         return self._payload
 
     @property
+    def parameters(self) -> Optional[Parameters]:
+        """Return the model parameters applied by :meth:`with_parameters`, or None."""
+        return self._parameters
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Return each joint's reflected rotor inertia [kg m² | kg] (zeros without any)."""
+        if self._jt is None:
+            return _frozen(self._zeros)
+        return _frozen(self._jt[:, joint_terms.ARMATURE])
+
+    @property
     def total_mass(self) -> float:
         """Return the mass [kg] of all that moves (a payload on a moving tip included)."""
         return float(self._G[:, 3, 3].sum()) if len(self._G) else 0.0
@@ -243,7 +347,8 @@ class RobotModel:
                 + (f' (+{mimics} mimic)' if mimics else '')
                 + f", base '{self._base_link}', tip '{self._tip_link or '-'}', "
                 f'moving mass {self.total_mass:.3f} kg, gravity {self._gravity.tolist()} m/s²'
-                + (f', payload {self._payload[0]:.3f} kg' if self._payload else ''))
+                + (f', payload {self._payload[0]:.3f} kg' if self._payload else '')
+                + (f', parameters {self._parameters.source}' if self._parameters else ''))
 
     def __repr__(self) -> str:
         """Return the summary line."""
@@ -298,12 +403,14 @@ class RobotModel:
         raise err
 
     # ------------------------------------------------------------------ dynamics
-    def inverse_dynamics(self, q, v, a, tip_wrench=None) -> np.ndarray:
+    def inverse_dynamics(self, q, v, a, tip_wrench=None, friction_velocity=None) -> np.ndarray:
         """
-        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip by the recursive Newton–Euler method.
+        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip (+ joint terms) by Newton–Euler.
 
         ``tip_wrench`` is F_tip = (m [N m], f [N]): exerted by tip_link on the environment, in
-        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6).
+        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6). With model
+        parameters, τ also holds armature·a and the friction τ_f evaluated at
+        ``friction_velocity`` (shaped like v), or at ``v`` when it is None.
         """
         # The per-message path (one float64 state): no conversion, one compiled call.
         if (q.__class__ is _ND and v.__class__ is _ND and a.__class__ is _ND
@@ -313,13 +420,42 @@ class RobotModel:
             tau = np.empty(self._shape)
             try:
                 dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
-                return tau
             except (ValueError, ArithmeticError) as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
+            if self._jt is not None:
+                self._add_joint_terms(tau, a, v if friction_velocity is None
+                                      else friction_velocity)
+            return tau
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
-        return self._rnea('inverse_dynamics', self._ctx, q, self._state(v, 'v', batch),
-                          self._state(a, 'a', batch), self._wrench(tip_wrench, batch))
+        v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
+        tau = self._rnea('inverse_dynamics', self._ctx, q, v, a, self._wrench(tip_wrench, batch))
+        if self._jt is not None:
+            self._add_joint_terms(tau, a, v if friction_velocity is None else friction_velocity)
+        return tau
+
+    def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf) -> None:
+        """Add armature·a + τ_f(vf) to τ (one state or a batch) in place."""
+        vf = self._state(vf, 'friction_velocity', 0 if tau.ndim == 1 else tau.shape[0])
+        if not np.all(np.isfinite(vf)):
+            raise StateError('inverse_dynamics: friction_velocity contains NaN or inf')
+        if tau.ndim == 1:
+            joint_terms.add_one(self._jt, a, vf, tau)
+        else:
+            joint_terms.add_many(self._jt, a, vf, tau)
+        if not np.all(np.isfinite(tau)):
+            raise DynamicsError('inverse_dynamics: the result overflowed to inf/NaN; inputs '
+                                'are too large')
+
+    def friction_torques(self, v) -> np.ndarray:
+        """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""
+        v = self._state(v, 'v')
+        if not np.all(np.isfinite(v)):
+            raise StateError('friction_torques: v contains NaN or inf')
+        if self._jt is None:
+            return np.zeros(v.shape)
+        out = joint_terms.friction(self._jt, v.reshape(-1, self.nq))
+        return out.reshape(v.shape)
 
     def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v=None, a=None,
               w=None) -> np.ndarray:
@@ -354,24 +490,35 @@ class RobotModel:
         return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """Return the joint-space mass matrix M(q), (n, n) or (N, n, n), by composite bodies."""
+        """Return the joint-space mass matrix M(q) (+ diag(armature)), (n, n) or (N, n, n)."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         try:
             if q.ndim == 2:
                 with _BATCH_LOCK:
-                    return crba.crba_many(self._fb, q)
-            return crba.crba_one(self._fb, q)
+                    M = crba.crba_many(self._fb, q)
+            else:
+                M = crba.crba_one(self._fb, q)
         except (ValueError, ArithmeticError) as err:
             self._fail(err, 'mass_matrix', q=q)
+        if self._jt is not None:
+            idx = np.arange(self.nq)
+            M[..., idx, idx] += self._jt[:, joint_terms.ARMATURE]
+        return M
 
     def forward_dynamics(self, q, v, tau, tip_wrench=None) -> np.ndarray:
-        """Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation."""
+        """
+        Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation.
+
+        With model parameters M holds the armature and h the friction τ_f(v).
+        """
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
         v = self._state(v, 'v', batch)
         tau = self._state(tau, 'tau', batch)
         w = self._wrench(tip_wrench, batch)
+        if self._jt is not None:
+            return self._forward_with_joint_terms(q, v, tau, w)
         try:
             if batch:
                 with _BATCH_LOCK:
@@ -379,6 +526,25 @@ class RobotModel:
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
         except (ValueError, ArithmeticError) as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
+
+    def _forward_with_joint_terms(self, q, v, tau, w) -> np.ndarray:
+        if not np.all(np.isfinite(tau)):
+            raise StateError('forward_dynamics: tau contains NaN or inf')
+        h = self._rnea('forward_dynamics', self._ctx, q, v, None, w)
+        rhs = tau - h - self.friction_torques(v)
+        M = self.mass_matrix(q)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            raise DynamicsError('forward_dynamics: the mass matrix is not positive definite (a '
+                                'joint moves no mass); forward dynamics has no unique answer') \
+                from None
+        y = np.linalg.solve(L, rhs[..., None])
+        a = np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
+        if not np.all(np.isfinite(a)):
+            raise DynamicsError('forward_dynamics: the result overflowed to inf/NaN; inputs are '
+                                'too large')
+        return a
 
     def warm_up(self) -> None:
         """Compile (or load from the disk cache) every kernel now rather than on first use."""
@@ -390,6 +556,10 @@ class RobotModel:
         self.inverse_dynamics(big, big, big)
         self.mass_matrix(q)
         self.mass_matrix(Q)
+        jt = np.zeros((self.nq, joint_terms.N_TERMS))
+        joint_terms.add_one(jt, q, q, np.zeros(self._shape))
+        joint_terms.add_many(jt, Q, Q, np.zeros(Q.shape))
+        joint_terms.friction(jt, Q)
         for args in ((q, q, q), (Q, Q, Q)):
             try:
                 self.forward_dynamics(*args)

@@ -240,8 +240,10 @@ def model_from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str]
         stack.extend(reversed(children[joint.child]))
     if not bodies:
         raise URDFError(f"robot '{robot.name}': no movable joint below base link '{base}'")
+    link_inertials = {}
     for name, (body, T_body_link) in link_frames.items():
         part = _link_parts(links[name], T_body_link)
+        link_inertials[name] = part
         if part is not None and body >= 0:
             parts[body].append(part)
     for name in set(links) - set(link_frames):
@@ -260,7 +262,8 @@ def model_from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str]
         parent=[b['parent'] for b in bodies],
         jtype=[MOVABLE[b['joint'].type] for b in bodies], src=src, mul=mul, off=off,
         axis=[b['axis'] for b in bodies], R_home=[b['M'][:3, :3] for b in bodies],
-        p_home=[b['M'][:3, 3] for b in bodies], G=G, link_frames=link_frames)
+        p_home=[b['M'][:3, 3] for b in bodies], G=G, link_frames=link_frames,
+        link_inertials=link_inertials)
 
 
 def _mimic_map(bodies, index, actuated):

@@ -22,8 +22,10 @@ RANK = {'errors': 0, 'core': 1, 'description': 2, 'live': 3, 'node': 4, 'bag': 4
 SIDEWAYS = {('node', 'bag'), ('bag', 'node')}
 # The one import against the grain, on purpose: RobotModel.from_urdf_string/_file (the public
 # constructors) hand the text to the description layer, which builds the model from the class it
-# is given. It is a lazy import inside those two methods, so the core loads without it.
-ALLOWED_UPWARD = {('invdyn_ros.core.model', 'invdyn_ros.description.urdf')}
+# is given (and reads the URDF's dynamics tags when asked). Lazy imports inside those methods,
+# so the core loads without them.
+ALLOWED_UPWARD = {('invdyn_ros.core.model', 'invdyn_ros.description.urdf'),
+                  ('invdyn_ros.core.model', 'invdyn_ros.description.parameters')}
 RCLPY_ALLOWED = ('invdyn_ros.node', 'invdyn_ros.cli', 'invdyn_ros.bag.play',
                  'invdyn_ros.bag.record', 'invdyn_ros.bag.ros')
 HEAVY = ('rclpy', 'rosbags', 'mcap', 'matplotlib')

@@ -1,0 +1,44 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+Compiled joint terms added to the rigid-body torque: rotor inertia and friction, per joint.
+
+``jt`` is (n, 5) per actuated joint j: armature [kg m² | kg], Coulomb [N m | N], viscous
+[N m s/rad | N s/m], offset [N m | N] and 1 / velocity_scale [s/rad | s/m]; the terms are
+τ_j += armature·a_j + coulomb·tanh(v_j / velocity_scale) + viscous·v_j + offset, with v the
+friction velocity. A model without joint terms never calls these kernels.
+"""
+from invdyn_ros.core.kernels.dynamics import FASTMATH, njit
+import numpy as np
+
+ARMATURE, COULOMB, VISCOUS, OFFSET, INV_SCALE = 0, 1, 2, 3, 4
+N_TERMS = 5
+
+
+@njit(cache=True, inline='always', fastmath=FASTMATH)
+def _friction(jt, j, v):
+    return jt[j, COULOMB] * np.tanh(v * jt[j, INV_SCALE]) + jt[j, VISCOUS] * v + jt[j, OFFSET]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def add_one(jt, a, vf, tau):
+    """Add armature·a + τ_f(vf) to τ (n,) in place, for one state."""
+    for j in range(tau.shape[0]):
+        tau[j] += jt[j, ARMATURE] * a[j] + _friction(jt, j, vf[j])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def add_many(jt, A, VF, Tau):
+    """Add armature·a + τ_f(vf) to τ (N, n) in place, for a batch (the rows of A, VF, Tau)."""
+    for s in range(Tau.shape[0]):
+        for j in range(Tau.shape[1]):
+            Tau[s, j] += jt[j, ARMATURE] * A[s, j] + _friction(jt, j, VF[s, j])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def friction(jt, V):
+    """Return τ_f (N, n) at the friction velocities V (N, n)."""
+    out = np.empty(V.shape)
+    for s in range(V.shape[0]):
+        for j in range(V.shape[1]):
+            out[s, j] = _friction(jt, j, V[s, j])
+    return out
