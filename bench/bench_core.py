@@ -12,7 +12,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
-from invdyn_ros import RobotModel
+from invdyn_ros import ModelParameters, RobotModel
 import numpy as np
 import pinocchio as pin
 
@@ -93,6 +93,29 @@ def main() -> int:
                          LOOP_ROUNDS)
     line(f'inverse_dynamics batch {N_BATCH // 1000}k', ours, 'us/state', 'pin.rnea loop',
          anchor)
+
+    # With friction and armature on every joint, against pin.rnea with model.armature (Pinocchio
+    # has no friction: ours does a little more work than the anchor here).
+    terms = model.with_parameters(ModelParameters.from_dict({
+        'invdyn_model_parameters': 1, 'robot': model.robot_name,
+        'joints': {name: {'friction': {'coulomb': 0.2, 'viscous': 0.05, 'offset': 0.01,
+                                       'velocity_scale': 0.02}, 'armature': 0.1 + 0.01 * j}
+                   for j, name in enumerate(model.joint_names)}}, 'bench'))
+    parm = pin.buildModelFromXML(xml, False)
+    parm.gravity = pmodel.gravity
+    parm.armature = terms.armature[order]
+    padata = parm.createData()
+    terms.inverse_dynamics(q1[0], v1[0], a1[0])
+    terms.inverse_dynamics(Q, V, A)
+    ours = per_call_us(lambda i: terms.inverse_dynamics(q1[i & k], v1[i & k], a1[i & k]),
+                       CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: pin.rnea(parm, padata, qp1[i & k], vp1[i & k], ap1[i & k]),
+                         CALLS, ROUNDS)
+    line('  + friction, armature', ours, 'us/call', 'pin.rnea (armature)', anchor)
+    ours = per_call_us(lambda _: terms.inverse_dynamics(Q, V, A), 1, BATCH_ROUNDS) / N_BATCH
+    anchor = per_call_us(lambda i: pin.rnea(parm, padata, Qp[i], Vp[i], Ap[i]), N_BATCH,
+                         LOOP_ROUNDS)
+    line('  + friction, armature', ours, 'us/state', 'pin.rnea loop (armature)', anchor)
 
     ours = per_call_us(lambda i: model.gravity_torques(q1[i & k]), CALLS, ROUNDS)
     anchor = per_call_us(lambda i: pin.computeGeneralizedGravity(pmodel, pdata, qp1[i & k]),

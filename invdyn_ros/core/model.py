@@ -423,15 +423,23 @@ class RobotModel:
             except (ValueError, ArithmeticError) as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
             if self._jt is not None:
-                self._add_joint_terms(tau, a, v if friction_velocity is None
-                                      else friction_velocity)
+                if friction_velocity is None:  # v was checked by the kernel
+                    if not joint_terms.add_one(self._jt, a, v, tau):
+                        self._overflow('inverse_dynamics')
+                else:
+                    self._add_joint_terms(tau, a, friction_velocity)
             return tau
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
         v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
         tau = self._rnea('inverse_dynamics', self._ctx, q, v, a, self._wrench(tip_wrench, batch))
         if self._jt is not None:
-            self._add_joint_terms(tau, a, v if friction_velocity is None else friction_velocity)
+            if friction_velocity is None:  # v was checked by the kernel
+                add = joint_terms.add_one if batch == 0 else joint_terms.add_many
+                if not add(self._jt, a, v, tau):
+                    self._overflow('inverse_dynamics')
+            else:
+                self._add_joint_terms(tau, a, friction_velocity)
         return tau
 
     def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf) -> None:
@@ -439,13 +447,13 @@ class RobotModel:
         vf = self._state(vf, 'friction_velocity', 0 if tau.ndim == 1 else tau.shape[0])
         if not np.all(np.isfinite(vf)):
             raise StateError('inverse_dynamics: friction_velocity contains NaN or inf')
-        if tau.ndim == 1:
-            joint_terms.add_one(self._jt, a, vf, tau)
-        else:
-            joint_terms.add_many(self._jt, a, vf, tau)
-        if not np.all(np.isfinite(tau)):
-            raise DynamicsError('inverse_dynamics: the result overflowed to inf/NaN; inputs '
-                                'are too large')
+        add = joint_terms.add_one if tau.ndim == 1 else joint_terms.add_many
+        if not add(self._jt, a, vf, tau):
+            self._overflow('inverse_dynamics')
+
+    @staticmethod
+    def _overflow(what: str) -> None:
+        raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too large')
 
     def friction_torques(self, v) -> np.ndarray:
         """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""

@@ -21,17 +21,23 @@ def _friction(jt, j, v):
 
 @njit(cache=True, fastmath=FASTMATH)
 def add_one(jt, a, vf, tau):
-    """Add armature·a + τ_f(vf) to τ (n,) in place, for one state."""
+    """Add armature·a + τ_f(vf) to τ (n,) in place, for one state; answer whether τ is finite."""
+    finite = True
     for j in range(tau.shape[0]):
         tau[j] += jt[j, ARMATURE] * a[j] + _friction(jt, j, vf[j])
+        finite = finite and np.isfinite(tau[j])
+    return finite
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def add_many(jt, A, VF, Tau):
-    """Add armature·a + τ_f(vf) to τ (N, n) in place, for a batch (the rows of A, VF, Tau)."""
+    """Add armature·a + τ_f(vf) to τ (N, n) in place, for a batch; answer whether τ is finite."""
+    finite = True
     for s in range(Tau.shape[0]):
         for j in range(Tau.shape[1]):
             Tau[s, j] += jt[j, ARMATURE] * A[s, j] + _friction(jt, j, VF[s, j])
+            finite = finite and np.isfinite(Tau[s, j])
+    return finite
 
 
 @njit(cache=True, fastmath=FASTMATH)
