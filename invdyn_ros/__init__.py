@@ -11,12 +11,13 @@ importing the errors or the description layer does not load numba.
 from typing import Any
 
 from invdyn_ros.errors import (
-    BagError, DynamicsError, InertiaError, InvdynError, ParametersError, StateError, URDFError,
+    BagError, DynamicsError, InertiaError, InvdynError, InvdynWarning, ParametersError,
+    StateError, URDFError, URDFWarning,
 )
 
 __all__ = [
-    'BagError', 'DynamicsError', 'InertiaError', 'InvdynError', 'ModelParameters',
-    'ParametersError', 'RobotModel', 'StateError', 'URDFError',
+    'BagError', 'DynamicsError', 'InertiaError', 'InvdynError', 'InvdynWarning',
+    'ModelParameters', 'ParametersError', 'RobotModel', 'StateError', 'URDFError', 'URDFWarning',
 ]
 __version__ = '0.1.0'
 

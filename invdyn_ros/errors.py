@@ -1,5 +1,5 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""The exceptions of invdyn_ros: one family, each message names the element at fault."""
+"""The exceptions and warnings of invdyn_ros: one family each, every message names the culprit."""
 
 
 class InvdynError(Exception):
@@ -28,3 +28,11 @@ class BagError(InvdynError):
 
 class ParametersError(InvdynError, ValueError):
     """A model-parameters file (or value) that cannot be applied; names file, item and field."""
+
+
+class InvdynWarning(UserWarning):
+    """Base of every warning issued by invdyn_ros (filter them with this category)."""
+
+
+class URDFWarning(InvdynWarning):
+    """A robot description that loads, but only after something in it was ignored or fixed."""

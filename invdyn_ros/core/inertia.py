@@ -12,8 +12,27 @@ from invdyn_ros.core.spatial import adjoint, skew
 from invdyn_ros.errors import InertiaError
 import numpy as np
 
-# Relative tolerance for symmetry and positive semi-definiteness: CAD exports round to ~1e-9.
-_REL_TOL = 1e-9
+# Relative tolerance for symmetry: the loaders build symmetric matrices, a user's may be rounded.
+_SYM_TOL = 1e-9
+PSD_REL_TOL = 1e-3
+"""
+Negative principal moment tolerated, relative to the largest one: rounding, not an error.
+
+Rounding each entry of an inertia to d significant digits moves an eigenvalue by at most
+‖ΔI‖₂ ≤ ‖ΔI‖_F ≤ 3 · 5·10⁻ᵈ · λ_max: 1.5e-4 λ_max for 5 digits, a few 1e-4 in practice for the
+4 digits some vendors write. Genuine errors are far larger (a flipped product of inertia: percent
+level; the worst in the public robot collections: 20 %), and 1e-3 λ_max changes no torque by
+more than 0.1 % of that link's share.
+"""
+PSD_ABS_TOL = 1e-7
+"""
+Negative principal moment [kg m²] tolerated whatever the largest one is.
+
+Where λ_max itself is noise a relative test means nothing: converters write 2⁻⁶⁴-sized entries
+for zero (iCub), and dummy links carry 1e-8 placeholders (Baxter's sensor frames, TIAGo's 1 mg
+antennas). No real body of the public robot collections is below 1e-7 kg m², and an error of
+1e-7 kg m² changes a torque by 1e-5 N m at 100 rad/s².
+"""
 
 
 def box_inertia(mass: float, lx: float, ly: float, lz: float) -> np.ndarray:
@@ -114,10 +133,29 @@ def transform_spatial_inertia(G_b: np.ndarray, T_ba: np.ndarray) -> np.ndarray:
     return Ad.T @ np.asarray(G_b, dtype=float) @ Ad
 
 
-def check_inertia(mass: float, inertia: np.ndarray, where: str = '') -> None:
+def psd_tolerance(inertia: np.ndarray) -> float:
+    """Return how negative [kg m²] the smallest principal moment of ``inertia`` may be."""
+    largest = float(np.linalg.eigvalsh(np.asarray(inertia, dtype=float))[-1])
+    return max(PSD_REL_TOL * max(largest, 0.0), PSD_ABS_TOL)
+
+
+def nearest_psd(inertia: np.ndarray) -> np.ndarray:
+    """
+    Return the positive semi-definite matrix nearest to a symmetric ``inertia`` (Frobenius norm).
+
+    That is the same principal axes with every negative principal moment set to zero.
+    """
+    moments, axes = np.linalg.eigh(np.asarray(inertia, dtype=float))
+    fixed = (axes * np.maximum(moments, 0.0)) @ axes.T
+    return 0.5 * (fixed + fixed.T)
+
+
+def check_inertia(mass: float, inertia: np.ndarray, where: str = '', psd: bool = True) -> None:
     """
     Raise InertiaError unless mass ≥ 0 and the inertia is finite, symmetric and PSD.
 
+    PSD up to rounding: the smallest principal moment may be as negative as
+    :func:`psd_tolerance`. ``psd=False`` skips that test (the caller projects instead).
     ``where`` prefixes the message, e.g. ``"link 'forearm': "``.
     """
     inertia = np.asarray(inertia, dtype=float)
@@ -128,9 +166,11 @@ def check_inertia(mass: float, inertia: np.ndarray, where: str = '') -> None:
     if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
         raise InertiaError(f'{where}<inertia> is not a finite 3x3 matrix')
     scale = max(float(np.max(np.abs(inertia))), 1e-300)
-    if np.max(np.abs(inertia - inertia.T)) > _REL_TOL * scale:
+    if np.max(np.abs(inertia - inertia.T)) > _SYM_TOL * scale:
         raise InertiaError(f'{where}<inertia> is not symmetric')
+    if not psd:
+        return
     lowest = float(np.linalg.eigvalsh(inertia)[0])
-    if lowest < -_REL_TOL * scale:
+    if lowest < -psd_tolerance(inertia):
         raise InertiaError(
             f'{where}<inertia> is not positive semi-definite (smallest eigenvalue {lowest:.3g})')

@@ -107,7 +107,8 @@ class RobotModel:
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
                  G_unloaded=None, parameters: Optional[Parameters] = None,
                  joint_terms_: Optional[np.ndarray] = None,
-                 link_inertials: Optional[Mapping[str, Optional[Part]]] = None) -> None:
+                 link_inertials: Optional[Mapping[str, Optional[Part]]] = None,
+                 warnings: Sequence[str] = ()) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -127,6 +128,7 @@ class RobotModel:
         # (n, 5) per-joint armature and friction (joint_terms), or None: a model without them
         # never calls those kernels.
         self._jt = joint_terms_
+        self._warnings = tuple(str(w) for w in warnings)
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
         self._fb = dyn.pack_bodies(G=self._G, **self._parts)
@@ -150,17 +152,21 @@ class RobotModel:
     def from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
                          tip_link: Optional[str] = None,
                          gravity: Sequence[float] = (0.0, 0.0, -9.81),
-                         urdf_dynamics: bool = False) -> 'RobotModel':
+                         urdf_dynamics: bool = False,
+                         strict_inertia: bool = True) -> 'RobotModel':
         """
         Build a model from URDF text; raise URDFError naming the culprit on bad input.
 
         ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
         ``urdf_dynamics``: take joint friction from ``<dynamics damping friction>`` and armature
         from Drake's rotor tags (off by default: many URDFs carry simulation values there).
+        An inertia that is not positive semi-definite beyond rounding is a URDFError, or with
+        ``strict_inertia=False`` replaced by the nearest valid one. What was ignored or replaced
+        is issued as a URDFWarning and kept in :attr:`warnings`.
         """
         from invdyn_ros.description.urdf import model_from_urdf_string
         model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
-                                       gravity=gravity)
+                                       gravity=gravity, strict_inertia=strict_inertia)
         if urdf_dynamics:
             from invdyn_ros.description.parameters import from_urdf
             model = model.with_parameters(from_urdf(xml))
@@ -170,12 +176,13 @@ class RobotModel:
     def from_urdf_file(cls, path, base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
                        gravity: Sequence[float] = (0.0, 0.0, -9.81),
-                       urdf_dynamics: bool = False) -> 'RobotModel':
-        """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
+                       urdf_dynamics: bool = False,
+                       strict_inertia: bool = True) -> 'RobotModel':
+        """Build a model from a URDF file; see :meth:`from_urdf_string`."""
         from invdyn_ros.description.urdf import read_urdf_file
         return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
                                     tip_link=tip_link, gravity=gravity,
-                                    urdf_dynamics=urdf_dynamics)
+                                    urdf_dynamics=urdf_dynamics, strict_inertia=strict_inertia)
 
     def with_payload(self, mass: float, com: Sequence[float],
                      inertia: Sequence[float]) -> 'RobotModel':
@@ -211,7 +218,7 @@ class RobotModel:
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
             parameters=self._parameters, joint_terms_=self._jt,
-            link_inertials=self._link_inertials, **self._parts)
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
 
     def with_parameters(self, params: Parameters) -> 'RobotModel':
         """
@@ -243,7 +250,7 @@ class RobotModel:
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             parameters=params, joint_terms_=None if unused else _frozen(jt),
-            link_inertials=self._link_inertials, **self._parts)
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
         if self._payload is None:
             return model
         mass, com, I_com = self._payload
@@ -334,6 +341,11 @@ class RobotModel:
         if self._jt is None:
             return _frozen(self._zeros)
         return _frozen(self._jt[:, joint_terms.ARMATURE])
+
+    @property
+    def warnings(self) -> Tuple[str, ...]:
+        """Return what the loader ignored or replaced in the description (URDFWarning texts)."""
+        return self._warnings
 
     @property
     def total_mass(self) -> float:

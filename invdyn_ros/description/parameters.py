@@ -240,8 +240,8 @@ def from_urdf(xml: Union[str, bytes], where: str = 'URDF') -> ModelParameters:
                 values[key] = _number(_float_attr(dyn.get(attr), f'{here} {attr}'),
                                       f'{here} {attr}', 0.0)
     for trans in root.iter('transmission'):
-        joint, actuator = trans.find('joint'), trans.find('actuator')
-        if joint is None or actuator is None:
+        driven, actuator = trans.find('joint'), trans.find('actuator')
+        if driven is None or actuator is None:
             continue
         inertia = actuator.find(f'{_DRAKE}rotor_inertia')
         ratio = actuator.find(f'{_DRAKE}gear_ratio')
@@ -254,7 +254,7 @@ def from_urdf(xml: Union[str, bytes], where: str = 'URDF') -> ModelParameters:
         if ratio is not None:
             gear = _number(_float_attr(ratio.get('value'), f'{here} drake:gear_ratio'),
                            f'{here} drake:gear_ratio')
-        found.setdefault(joint.get('name') or '', {})['armature'] = gear * gear * rotor
+        found.setdefault(driven.get('name') or '', {})['armature'] = gear * gear * rotor
     joints = {name: JointParameters(
         friction=Friction(coulomb=v.get('coulomb', 0.0), viscous=v.get('viscous', 0.0)),
         armature=v.get('armature', 0.0)) for name, v in found.items()}

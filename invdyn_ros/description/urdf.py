@@ -3,19 +3,35 @@
 URDF → RobotModel: safe XML, strict element checks, yourdfpy, tree checks, fixed-joint lumping.
 
 yourdfpy fills gaps with defaults (a missing ``ixx`` becomes 1.0), so every number it would default
-is first checked here on the raw XML, and every error names the link or joint at fault.
+is first checked here on the raw XML, and every error names the link or joint at fault. What real
+vendors' files get wrong but Pinocchio and KDL accept (a ``<mimic>`` on a fixed joint or naming no
+joint, an impossible inertia when ``strict_inertia`` is off) is fixed up and reported: each fix is
+one :class:`~invdyn_ros.errors.URDFWarning`, and the model keeps their texts (``warnings``).
 """
 import io
+import os
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Set, Tuple, TypeVar, Union
+import warnings
 from xml.etree import ElementTree
 
-from invdyn_ros.core.inertia import check_inertia, compound, rotated_inertia, spatial_inertia_at
+from invdyn_ros.core.inertia import (
+    check_inertia, compound, nearest_psd, psd_tolerance, rotated_inertia, spatial_inertia_at,
+)
 from invdyn_ros.core.spatial import inv_T
 from invdyn_ros.description.xmlsafe import parse_xml
-from invdyn_ros.errors import InertiaError, StateError, URDFError
+from invdyn_ros.errors import InertiaError, StateError, URDFError, URDFWarning
 import numpy as np
-import yourdfpy
+import numpy.typing as npt
+import yourdfpy  # type: ignore[import-untyped]
+
+Array = npt.NDArray[np.float64]
+# yourdfpy has no type hints: its Robot, Link and Joint objects are Any here.
+Joint = Any
+Link = Any
+Part = Tuple[float, Array, Array]
+"""(mass [kg], CoM (3,) [m], inertia about the CoM (3, 3) [kg m²]), in a body's frame."""
+Model = TypeVar('Model')
 
 MOVABLE = {'revolute': 0, 'continuous': 0, 'prismatic': 1}
 # No robot is a million metres or kilograms across: larger numbers are typos that would only
@@ -25,7 +41,7 @@ UNSUPPORTED = ('planar', 'floating')
 _INERTIA_KEYS = ('ixx', 'ixy', 'ixz', 'iyy', 'iyz', 'izz')
 
 
-def read_urdf_file(path) -> bytes:
+def read_urdf_file(path: Union[str, 'os.PathLike[str]']) -> bytes:
     """Return the bytes of a URDF file (decoded later by its XML declaration), or URDFError."""
     try:
         return Path(path).read_bytes()
@@ -33,7 +49,8 @@ def read_urdf_file(path) -> bytes:
         raise URDFError(f"cannot read URDF file '{path}': {err}") from None
 
 
-def _floats(text: Optional[str], count: int, where: str, default: Optional[str] = None):
+def _floats(text: Optional[str], count: int, where: str,
+            default: Optional[str] = None) -> List[float]:
     text = default if text is None else text
     if text is None:
         raise URDFError(f'{where} is missing')
@@ -97,9 +114,8 @@ def _check_joint(joint: ElementTree.Element) -> None:
             raise URDFError(f'{where} <axis xyz> is zero')
     mimic = joint.find('mimic')
     if mimic is not None:
-        if kind == 'fixed':
-            raise URDFError(f'{where} a fixed joint cannot <mimic> another joint')
-        if not mimic.get('joint'):
+        # Even a tag that is then ignored (on a fixed joint) holds no NaN or absurd number.
+        if kind != 'fixed' and not mimic.get('joint'):
             raise URDFError(f'{where} <mimic> has no joint attribute')
         _floats(mimic.get('multiplier'), 1, f'{where} <mimic multiplier>', '1')
         _floats(mimic.get('offset'), 1, f'{where} <mimic offset>', '0')
@@ -112,7 +128,7 @@ def _check_elements(root: ElementTree.Element) -> None:
         raise URDFError('<robot> has no name attribute')
     if root.find('link') is None:
         raise URDFError(f"robot '{root.get('name')}' has no <link>")
-    seen: Dict[str, set] = {'link': set(), 'joint': set()}
+    seen: Dict[str, Set[str]] = {'link': set(), 'joint': set()}
     for tag, check in (('link', _check_link), ('joint', _check_joint)):
         for elem in root.findall(tag):
             name = elem.get('name')
@@ -124,7 +140,31 @@ def _check_elements(root: ElementTree.Element) -> None:
             check(elem)
 
 
-def _load_yourdfpy(root: ElementTree.Element) -> yourdfpy.URDF:
+def _drop_mimics(root: ElementTree.Element, notes: List[str]) -> None:
+    """
+    Remove the <mimic> tags that Pinocchio and KDL ignore, noting each in ``notes``.
+
+    A fixed joint has nothing to mimic with; a mimic of a joint that does not exist (a typo) leaves
+    its joint independent, i.e. actuated. A mimic of a joint that exists stays, and the tree checks
+    refuse it if that joint is fixed or outside the model.
+    """
+    names = {joint.get('name') for joint in root.findall('joint')}
+    for joint in root.findall('joint'):
+        mimic = joint.find('mimic')
+        if mimic is None:
+            continue
+        name, target = joint.get('name'), mimic.get('joint')
+        if joint.get('type') == 'fixed':
+            notes.append(f"joint '{name}': <mimic> on a fixed joint is ignored")
+        elif target not in names:
+            notes.append(f"joint '{name}': <mimic> names joint '{target}', which does not "
+                         f"exist; '{name}' is an independent (actuated) joint")
+        else:
+            continue
+        joint.remove(mimic)
+
+
+def _load_yourdfpy(root: ElementTree.Element) -> Any:
     data = ElementTree.tostring(root)
     try:
         return yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
@@ -133,10 +173,10 @@ def _load_yourdfpy(root: ElementTree.Element) -> yourdfpy.URDF:
         raise URDFError(f'yourdfpy could not read the robot description: {err}') from None
 
 
-def _tree(robot) -> Tuple[Dict[str, list], Dict[str, object]]:
+def _tree(robot: Any) -> Tuple[Dict[str, List[Joint]], Dict[str, Joint]]:
     links = {link.name for link in robot.links}
-    children: Dict[str, list] = {name: [] for name in links}
-    parent_joint: Dict[str, object] = {}
+    children: Dict[str, List[Joint]] = {name: [] for name in links}
+    parent_joint: Dict[str, Joint] = {}
     for joint in robot.joints:
         for role, link in (('parent', joint.parent), ('child', joint.child)):
             if link not in links:
@@ -149,8 +189,9 @@ def _tree(robot) -> Tuple[Dict[str, list], Dict[str, object]]:
     return children, parent_joint
 
 
-def _find_cycle(parent_joint: Dict[str, object], link: str) -> List[str]:
-    names, seen = [], set()
+def _find_cycle(parent_joint: Dict[str, Joint], link: str) -> List[str]:
+    names: List[str] = []
+    seen: Set[str] = set()
     while link not in seen:
         seen.add(link)
         joint = parent_joint[link]
@@ -159,8 +200,9 @@ def _find_cycle(parent_joint: Dict[str, object], link: str) -> List[str]:
     return names
 
 
-def _pick_base(robot, children, parent_joint, base_link: Optional[str]) -> str:
-    names = [link.name for link in robot.links]
+def _pick_base(robot: Any, children: Dict[str, List[Joint]], parent_joint: Dict[str, Joint],
+               base_link: Optional[str]) -> str:
+    names: List[str] = [link.name for link in robot.links]
     if base_link is not None:
         if base_link not in children:
             raise URDFError(f"base_link '{base_link}' is not a link of robot '{robot.name}'")
@@ -172,7 +214,8 @@ def _pick_base(robot, children, parent_joint, base_link: Optional[str]) -> str:
     if len(roots) > 1:
         raise URDFError('the URDF has several root links (' + ', '.join(f"'{r}'" for r in roots)
                         + '): connect them with joints or choose one with base_link')
-    reached, stack = set(), [roots[0]]
+    reached: Set[str] = set()
+    stack = [roots[0]]
     while stack:
         link = stack.pop()
         reached.add(link)
@@ -184,42 +227,78 @@ def _pick_base(robot, children, parent_joint, base_link: Optional[str]) -> str:
     return roots[0]
 
 
-def _link_parts(link, T_body_link: np.ndarray):
-    """(mass, com, I_com) of a link in its body's frame, or None for a massless link."""
+def _link_inertia(link: Link, strict: bool, notes: List[str]) -> Optional[Array]:
+    """
+    Return a link's inertia about its CoM (inertial frame) as the model uses it, None if massless.
+
+    Refuses what no body can have (URDFError naming the link). An inertia that is not positive
+    semi-definite beyond rounding is refused too, or with ``strict`` off replaced by the nearest
+    valid one and noted.
+    """
     inertial = link.inertial
     if inertial is None:
         return None
     where = f"link '{link.name}': "
+    inertia = np.asarray(inertial.inertia, dtype=float)
     try:
-        check_inertia(float(inertial.mass), inertial.inertia, where)
+        check_inertia(float(inertial.mass), inertia, where, psd=strict)
     except InertiaError as err:
         raise URDFError(str(err)) from None
+    moments = np.linalg.eigvalsh(inertia)
+    if strict or moments[0] >= -psd_tolerance(inertia):
+        return inertia
+    fixed = nearest_psd(inertia)
+    change = float(np.linalg.norm(fixed - inertia))
+    share = (f'{100.0 * change / moments[-1]:.3g} % of its largest principal moment'
+             if moments[-1] > 0.0 else 'it is now zero')
+    notes.append(f'{where}<inertia> is not positive semi-definite (smallest eigenvalue '
+                 f'{moments[0]:.3g}): replaced by the nearest valid inertia (negative principal '
+                 f'moments set to zero), a change of {change:.3g} kg m^2 ({share})')
+    return fixed
+
+
+def _link_parts(link: Link, inertia: Optional[Array], T_body_link: Array) -> Optional[Part]:
+    """(mass, com, I_com) of a link in its body's frame, or None for a massless link."""
+    if inertia is None:
+        return None
+    inertial = link.inertial
     T_link_inertial = np.eye(4) if inertial.origin is None else inertial.origin
     T = T_body_link @ T_link_inertial
-    return float(inertial.mass), T[:3, 3], rotated_inertia(inertial.inertia, T[:3, :3].T)
+    return float(inertial.mass), T[:3, 3], rotated_inertia(inertia, T[:3, :3].T)
 
 
-def model_from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
-                           tip_link: Optional[str] = None,
-                           gravity: Sequence[float] = (0.0, 0.0, -9.81)):
-    """Build ``cls`` (RobotModel) from URDF text: see RobotModel.from_urdf_string."""
+def model_from_urdf_string(cls: Callable[..., Model], xml: Union[str, bytes],
+                           base_link: Optional[str] = None, tip_link: Optional[str] = None,
+                           gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                           strict_inertia: bool = True) -> Model:
+    """
+    Build ``cls`` (RobotModel) from URDF text: see RobotModel.from_urdf_string.
+
+    Each fix-up of the description is issued as a URDFWarning once the model is built, and
+    handed to ``cls`` as ``warnings``: the ``<mimic>`` ones, then the inertias, each in document
+    order.
+    """
     try:
-        gravity = np.asarray(gravity, dtype=float).reshape(-1)
+        g = np.asarray(gravity, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise StateError(f'gravity must be 3 finite numbers [m/s²], got {gravity!r}') from None
-    if gravity.shape != (3,) or not np.all(np.isfinite(gravity)):
-        raise StateError(f'gravity must be 3 finite numbers [m/s²], got {gravity.tolist()}')
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise StateError(f'gravity must be 3 finite numbers [m/s²], got {g.tolist()}')
     root = parse_xml(xml)
     _check_elements(root)
+    notes: List[str] = []
+    _drop_mimics(root, notes)
     robot = _load_yourdfpy(root).robot
     children, parent_joint = _tree(robot)
     base = _pick_base(robot, children, parent_joint, base_link)
     links = {link.name: link for link in robot.links}
+    # Every link, modelled or not (above base_link), holds no impossible inertia.
+    inertias = {name: _link_inertia(link, strict_inertia, notes) for name, link in links.items()}
 
     # Depth-first from the base, children in document order: body k's parent index is < k.
-    link_frames: Dict[str, Tuple[int, np.ndarray]] = {base: (-1, np.eye(4))}
-    bodies: List[dict] = []
-    parts: List[list] = []
+    link_frames: Dict[str, Tuple[int, Array]] = {base: (-1, np.eye(4))}
+    bodies: List[Dict[str, Any]] = []
+    parts: List[List[Part]] = []
     stack = list(reversed(children[base]))
     while stack:
         joint = stack.pop()
@@ -240,14 +319,12 @@ def model_from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str]
         stack.extend(reversed(children[joint.child]))
     if not bodies:
         raise URDFError(f"robot '{robot.name}': no movable joint below base link '{base}'")
-    link_inertials = {}
+    link_inertials: Dict[str, Optional[Part]] = {}
     for name, (body, T_body_link) in link_frames.items():
-        part = _link_parts(links[name], T_body_link)
+        part = _link_parts(links[name], inertias[name], T_body_link)
         link_inertials[name] = part
         if part is not None and body >= 0:
             parts[body].append(part)
-    for name in set(links) - set(link_frames):
-        _link_parts(links[name], np.eye(4))  # not modelled, but still no impossible inertia
 
     index = {b['joint'].name: k for k, b in enumerate(bodies)}
     actuated = [b['joint'].name for b in bodies if b['joint'].mimic is None]
@@ -256,22 +333,29 @@ def model_from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str]
         raise URDFError(f"tip_link '{tip_link}' is not a link of robot '{robot.name}' below "
                         f"base link '{base}'")
     G = np.array([spatial_inertia_at(*compound(p)) if p else np.zeros((6, 6)) for p in parts])
-    return cls(
+    model = cls(
         robot_name=robot.name, joint_names=actuated, base_link=base, tip_link=tip_link,
-        gravity=gravity, body_joints=[b['joint'].name for b in bodies],
+        gravity=g, body_joints=[b['joint'].name for b in bodies],
         parent=[b['parent'] for b in bodies],
         jtype=[MOVABLE[b['joint'].type] for b in bodies], src=src, mul=mul, off=off,
         axis=[b['axis'] for b in bodies], R_home=[b['M'][:3, :3] for b in bodies],
         p_home=[b['M'][:3, 3] for b in bodies], G=G, link_frames=link_frames,
-        link_inertials=link_inertials)
+        link_inertials=link_inertials, warnings=tuple(notes))
+    for note in notes:  # 3: the caller of RobotModel.from_urdf_string
+        warnings.warn(note, URDFWarning, stacklevel=3)
+    return model
 
 
-def _mimic_map(bodies, index, actuated):
+def _mimic_map(bodies: List[Dict[str, Any]], index: Dict[str, int],
+               actuated: List[str]) -> Tuple[List[int], List[float], List[float]]:
     """Resolve mimic chains to (src, mul, off): θ_k = mul_k q[src_k] + off_k."""
     column = {name: i for i, name in enumerate(actuated)}
-    src, mul, off = [], [], []
+    src: List[int] = []
+    mul: List[float] = []
+    off: List[float] = []
     for body in bodies:
-        joint, m, o, chain = body['joint'], 1.0, 0.0, []
+        joint, m, o = body['joint'], 1.0, 0.0
+        chain: List[str] = []
         while joint.mimic is not None:
             chain.append(joint.name)
             target = joint.mimic.joint

@@ -7,7 +7,7 @@ A URDF is text from outside: external entities are never resolved (``<!ENTITY x 
 bounded, so a "billion laughs" document fails at its declarations instead of filling memory.
 """
 import re
-from typing import Dict, Union
+from typing import Dict, Optional, Union
 from xml.etree import ElementTree
 from xml.parsers import expat
 
@@ -24,7 +24,7 @@ _ENTITY_REF = re.compile(rb'&([^\s&;#<>"\']+);')
 class _Guard:
     """Expat handlers that refuse external entities and bound every entity's expansion."""
 
-    def __init__(self, data: bytes, parser, text_limit: int) -> None:
+    def __init__(self, data: bytes, parser: 'expat.XMLParserType', text_limit: int) -> None:
         self.data = data
         self.parser = parser
         self.expanded: Dict[str, int] = {}
@@ -32,12 +32,13 @@ class _Guard:
         self.text_limit = text_limit
         self.depth = 0
 
-    def doctype(self, name, system_id, public_id, has_internal_subset):
+    def doctype(self, name: str, system_id: Optional[str], public_id: Optional[str],
+                has_internal_subset: bool) -> None:
         if system_id is not None or public_id is not None:
             raise URDFError(f"XML external DTD '{system_id or public_id}' is not allowed in a "
                             'robot description')
 
-    def doctype_end(self):
+    def doctype_end(self) -> None:
         # Every entity is declared now and nothing after the DTD is expanded yet: bound what the
         # references in the rest of the document (attribute values included) would expand to.
         body = self.data[self.parser.CurrentByteIndex:]
@@ -48,24 +49,26 @@ class _Guard:
                 raise URDFError(f'XML entity references expand to more than {self.text_limit} '
                                 'characters (entity expansion attack?)')
 
-    def declaration(self, name, *args):
+    def declaration(self, name: str, *args: object) -> None:
         # <!ATTLIST> defaults are copied onto every element and <!ELEMENT> models are never
         # needed: a URDF's DTD may only declare entities.
         raise URDFError(f"XML declaration for '{name}' is not allowed in a robot description "
                         '(only <!ENTITY> is)')
 
-    def start(self, name, attributes):
+    def start(self, name: str, attributes: Dict[str, str]) -> None:
         self.depth += 1
         if self.depth > MAX_DEPTH:
             raise URDFError(f'XML elements nest deeper than {MAX_DEPTH} levels (at <{name}>)')
 
-    def end(self, name):
+    def end(self, name: str) -> None:
         self.depth -= 1
 
-    def skipped_entity(self, name, is_parameter):
+    def skipped_entity(self, name: str, is_parameter: bool) -> None:
         raise URDFError(f"XML entity '{name}' is not defined in the document")
 
-    def entity_decl(self, name, is_parameter, value, base, system_id, public_id, notation):
+    def entity_decl(self, name: str, is_parameter: bool, value: Optional[str],
+                    base: Optional[str], system_id: Optional[str], public_id: Optional[str],
+                    notation: Optional[str]) -> None:
         if is_parameter or system_id is not None or public_id is not None or value is None:
             raise URDFError(f"XML entity '{name}': external and parameter entities are not "
                             'allowed in a robot description')
@@ -79,10 +82,11 @@ class _Guard:
                             'characters (entity expansion attack?)')
         self.expanded[name] = size
 
-    def external_ref(self, context, base, system_id, public_id):
+    def external_ref(self, context: str, base: Optional[str], system_id: Optional[str],
+                     public_id: Optional[str]) -> int:
         raise URDFError(f"XML external entity '{system_id}' is not allowed")
 
-    def character_data(self, data):
+    def character_data(self, data: str) -> None:
         self.text += len(data)
         if self.text > self.text_limit:
             raise URDFError(f'XML text expands to more than {self.text_limit} characters '

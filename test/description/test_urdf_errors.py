@@ -5,7 +5,8 @@ Bad robot descriptions: every one raises URDFError (a ValueError) that names the
 Also the loader's semantics that are easy to get silently wrong: untrusted XML (external
 entities, entity expansion), massless links, fixed-joint lumping (against a merge by hand),
 base_link subtrees, fixed-joint tip links and gravity in a tilted base. Units SI; wrenches
-(m, f); T_a_b maps coordinates in {b} to {a}.
+(m, f); T_a_b maps coordinates in {b} to {a}. What loads with a URDFWarning instead is in
+test_urdf_fixups.py.
 """
 import uuid
 
@@ -124,8 +125,6 @@ BAD_EDITS = [  # (id, old, new, names that the message must contain)
      ['slide', 'planar']),
     ('floating joint', 'name="shoulder" type="revolute"', 'name="shoulder" type="floating"',
      ['shoulder', 'floating']),
-    ('mimic of a missing joint', '<mimic joint="slide"', '<mimic joint="ghost"',
-     ['finger_joint', 'ghost']),
     ('mimic of a fixed joint', '<mimic joint="slide"', '<mimic joint="tool_joint"',
      ['finger_joint', 'tool_joint']),
     ('mimic of itself', '<mimic joint="slide"', '<mimic joint="finger_joint"',
@@ -411,10 +410,15 @@ def test_digit_separators_are_not_numbers():
     _raises(_edit('<mass value="2.0"/>', '<mass value="2_0"/>', ARM), 'mass')
 
 
-def test_fixed_joint_cannot_mimic():
+@pytest.mark.parametrize('mimic, field', [
+    ('<mimic joint="elbow" multiplier="nan"/>', 'multiplier'),
+    ('<mimic joint="elbow" offset="1e9"/>', 'offset'),
+])
+def test_ignored_mimic_of_a_fixed_joint_still_holds_no_bad_number(mimic, field):
+    # The tag is ignored (test_urdf_fixups), but a NaN or absurd number is refused anywhere.
     fixed = ('<link name="cap"/><joint name="cap_joint" type="fixed"><parent link="fore"/>'
-             '<child link="cap"/><mimic joint="elbow"/></joint></robot>')
-    _raises(_edit('</robot>', fixed, ARM), 'cap_joint', 'mimic')
+             f'<child link="cap"/>{mimic}</joint></robot>')
+    _raises(_edit('</robot>', fixed, ARM), 'cap_joint', field)
 
 
 def test_links_above_base_link_are_checked_too():
