@@ -17,6 +17,10 @@
     # tip_link: tool0
     # Gravitational acceleration [m/s^2] in base_link (here: mounted upright).
     gravity: [0.0, 0.0, -9.81]
+    # true: a URDF inertia that is not positive semi-definite beyond rounding is refused (the
+    # node does not start). false: it is replaced by the nearest valid inertia, with a warning
+    # naming the link (logged once, and listed in /diagnostics).
+    strict_inertia: true
 
     # Order of the torques in feedforward_torques and in the effort commands. Every name must
     # be a model joint; left out, the model order.

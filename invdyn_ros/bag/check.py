@@ -33,6 +33,7 @@ class CheckOptions:
 
     Timeouts [s] and the acceleration fit's half window [s] follow invdyn_node's defaults.
     ``compare=False`` computes the torques without looking for a reference (judging answers).
+    ``strict_inertia=False`` replaces impossible URDF inertias instead of refusing the URDF.
     """
 
     bag: str
@@ -52,6 +53,7 @@ class CheckOptions:
     compare: bool = True
     output: Optional[str] = None
     computed_topic: str = '/computed_torques'
+    strict_inertia: bool = DEFAULTS['strict_inertia']
 
 
 def _collect(reader: BagReader, topics: Sequence[str]) -> dict[str, list]:
@@ -165,7 +167,8 @@ def _evaluate(args, reader: BagReader, items: dict, RobotModel) -> CheckResult:
     where = f'bag {reader.path}'
     tip = _tip_link(args, wrenches, f'{where} {args.wrench_topic}')
     try:
-        model = RobotModel.from_urdf_string(xml, base_link=args.base_link, tip_link=tip)
+        model = RobotModel.from_urdf_string(xml, base_link=args.base_link, tip_link=tip,
+                                            strict_inertia=args.strict_inertia)
     except InvdynError as err:
         raise BagError(f'robot description from {xml_source}: {err}') from None
     names = model.joint_names
@@ -221,7 +224,8 @@ def _evaluate(args, reader: BagReader, items: dict, RobotModel) -> CheckResult:
     return CheckResult(bag=str(reader.path), joint_names=names, time=times[rows],
                        computed=computed[rows], reference=reference[rows],
                        reference_source=ref_source, acceleration_source=accel_source,
-                       robot=model.robot_name, notes=tuple(notes), all_stamps=js.stamp_ns,
+                       robot=model.robot_name, notes=tuple(notes), warnings=model.warnings,
+                       all_stamps=js.stamp_ns,
                        all_log=js.log_ns, all_computed=computed,
                        inputs={'model': model, 'q': q, 'v': v, 'a': a, 'wrench': wrench,
                                'compared': rows})

@@ -46,6 +46,7 @@ def table(result: CheckResult) -> str:
         f'  reference:     {result.reference_source}',
     ]
     lines += [f'  note: {n}' for n in result.notes]
+    lines += [f'  warning: {w}' for w in result.warnings]
     lines.append(f'{"joint":<{width}}  {"rms_error":>11}  {"max_abs_error":>13}  '
                  f'{"correlation":>11}  {"reference_rms":>13}')
     for j, name in enumerate(result.joint_names):
@@ -82,6 +83,7 @@ def to_json(result: CheckResult) -> dict:
         'reference': result.reference_source,
         'acceleration': result.acceleration_source,
         'notes': list(result.notes),
+        'warnings': list(result.warnings),
         'truncated': result.problem,
     }
 

@@ -22,6 +22,8 @@ class CheckResult:
     robot: str
     problem: Optional[str] = None
     notes: tuple = ()
+    warnings: tuple = ()
+    """What the loader ignored or replaced in the robot description (URDFWarning texts)."""
     all_stamps: Optional[np.ndarray] = None
     all_log: Optional[np.ndarray] = None
     all_computed: Optional[np.ndarray] = None

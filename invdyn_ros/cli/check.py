@@ -6,10 +6,11 @@ import argparse
 from dataclasses import fields
 import sys
 from typing import Optional, Sequence
+import warnings
 
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.check import check, CheckOptions
-from invdyn_ros.errors import BagError
+from invdyn_ros.errors import BagError, URDFWarning
 from invdyn_ros.live.settings import DEFAULTS
 
 
@@ -37,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar='S',
                    help='an acceleration older than S s counts as zero, as in invdyn_node '
                    '(default %(default)s)')
+    p.add_argument('--no-strict-inertia', dest='strict_inertia', action='store_false',
+                   help='replace a URDF inertia that is not positive semi-definite by the '
+                   'nearest valid one (reported as a warning) instead of refusing the URDF')
     p.add_argument('--wrench-topic', default='/tip_wrench')
     p.add_argument('--wrench-timeout', type=float, default=DEFAULTS['wrench_timeout'],
                    metavar='S',
@@ -64,7 +68,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     from invdyn_ros.bag import report
     try:
-        result = check(options(args))
+        with warnings.catch_warnings():  # the report lists them (`warning:` lines, JSON)
+            warnings.simplefilter('ignore', URDFWarning)
+            result = check(options(args))
     except BagError as err:
         print(f'invdyn_check: {err}', file=sys.stderr)
         return 2

@@ -70,7 +70,8 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None) -> Union[C
         if base_model is None:
             base_model = RobotModel.from_urdf_string(
                 settings.robot_description, base_link=settings.base_link,
-                tip_link=settings.tip_link, gravity=settings.gravity)
+                tip_link=settings.tip_link, gravity=settings.gravity,
+                strict_inertia=settings.strict_inertia)
         model = base_model if settings.payload is None else base_model.with_payload(
             *settings.payload)
         names = base_model.joint_names

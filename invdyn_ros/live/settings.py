@@ -47,6 +47,7 @@ class Settings:
     acceleration_timeout: float
     wrench_timeout: float
     payload: Optional[Payload]
+    strict_inertia: bool = True
 
 
 class Spec(NamedTuple):
@@ -54,7 +55,7 @@ class Spec(NamedTuple):
 
     default: Any
     kind: str
-    """One of 'string', 'double', 'double_array', 'string_array'."""
+    """One of 'string', 'double', 'double_array', 'string_array', 'bool'."""
     description: str
     fp_range: Optional[Tuple[float, float]] = None
     constraints: str = ''
@@ -73,6 +74,11 @@ PARAMETERS: Dict[str, Spec] = {
         '', 'string',
         'Link whose frame is the fixed base: gravity is expressed in it and only the subtree '
         'below it is modelled. Empty: the URDF root link.'),
+    'strict_inertia': Spec(
+        True, 'bool',
+        'true: a URDF inertia that is not positive semi-definite beyond rounding is refused. '
+        'false: it is replaced by the nearest valid inertia (negative principal moments set to '
+        'zero), with a warning naming the link.'),
     'tip_link': Spec(
         '', 'string',
         'Link the tip wrench acts on and the payload is fixed to. Empty: none (tip_wrench '
@@ -218,7 +224,10 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
     payload = _payload(values, tip)
     if isinstance(payload, str):
         return payload
+    strict = values['strict_inertia']
+    if not isinstance(strict, bool):
+        return f'strict_inertia must be true or false, got {strict!r}'
     return Settings(robot_description=text, base_link=base, tip_link=tip, gravity=gravity,
                     joints=joints, effort_command_topic=topic,
                     acceleration_timeout=timeouts[0], wrench_timeout=timeouts[1],
-                    payload=payload)
+                    payload=payload, strict_inertia=strict)

@@ -65,6 +65,10 @@ class Activity:
                    for k, c in sorted(rejected.items())]
         values.append(KeyValue(key='model', value=cfg.model.summary() if cfg else 'none'))
         values.append(KeyValue(key='joints', value=', '.join(cfg.joints) if cfg else ''))
+        fixups = cfg.model.warnings if cfg else ()
+        values.append(KeyValue(key='model warnings', value=str(len(fixups))))
+        values += [KeyValue(key=f'model warning {i}', value=text)
+                   for i, text in enumerate(fixups, start=1)]
         last_js = self.last['joint_states']
         if cfg is None:
             level, text = DiagnosticStatus.ERROR, 'no robot model: waiting for robot_description'

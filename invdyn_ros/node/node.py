@@ -134,9 +134,14 @@ class InverseDynamicsNode(Node):
         return self._config
 
     def _install(self, cfg: Config, source: str) -> None:
+        old = self._config
         self._config = cfg  # one reference: the torque path sees the old or the new, whole
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
                                f'{", ".join(cfg.joints)}')
+        # What the loader fixed up in the URDF, once per loaded description (not per payload).
+        if old is None or old.base_model is not cfg.base_model:
+            for text in cfg.base_model.warnings:
+                self.get_logger().warning(f'robot_description from {source}: {text}')
 
     # ------------------------------------------------------------------ refusals
     def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
