@@ -21,7 +21,7 @@ Negative principal moment tolerated, relative to the largest one: rounding, not 
 Rounding each entry of an inertia to d significant digits moves an eigenvalue by at most
 ‖ΔI‖₂ ≤ ‖ΔI‖_F ≤ 3 · 5·10⁻ᵈ · λ_max: 1.5e-4 λ_max for 5 digits, a few 1e-4 in practice for the
 4 digits some vendors write. Genuine errors are far larger (a flipped product of inertia: percent
-level; the worst in the public robot collections: 20 %), and 1e-3 λ_max changes no torque by
+level; the worst in the public robot collections: 22 %), and 1e-3 λ_max changes no torque by
 more than 0.1 % of that link's share.
 """
 PSD_ABS_TOL = 1e-7

@@ -8,9 +8,9 @@ mass elements, and scipy.linalg.expm for the exponentials. Units SI; twists (ω,
 (m, f); T_a_b maps coordinates in {b} to {a}.
 """
 from invdyn_ros.core.inertia import (
-    box_inertia, check_inertia, compound, cylinder_inertia, ellipsoid_inertia, principal_axes,
-    rotated_inertia, spatial_inertia, spatial_inertia_at, sphere_inertia, steiner,
-    transform_spatial_inertia,
+    box_inertia, check_inertia, compound, cylinder_inertia, ellipsoid_inertia, nearest_psd,
+    principal_axes, psd_tolerance, rotated_inertia, spatial_inertia, spatial_inertia_at,
+    sphere_inertia, steiner, transform_spatial_inertia,
 )
 from invdyn_ros.core.spatial import (
     ad, adjoint, exp3, exp6, inv_T, log6, make_T, rpy_to_matrix, skew,
@@ -298,6 +298,38 @@ def test_check_inertia_accepts_valid_and_rounded():
     check_inertia(1.0, GOOD)
     check_inertia(1.0, GOOD + 1e-14 * np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]]))  # CAD export
     check_inertia(1.0, np.diag([0.1, 0.1, -1e-13]))
+    check_inertia(1.0, np.diag([0.1, 0.1, -0.99e-4]))  # within 1e-3 of the largest moment
+    with pytest.raises(InertiaError, match='positive semi-definite'):
+        check_inertia(1.0, np.diag([0.1, 0.1, -1.01e-4]))
+    check_inertia(1.0, np.diag([0.1, -0.2, 0.25]), psd=False)  # the caller projects instead
+    with pytest.raises(InertiaError, match='negative'):
+        check_inertia(-1.0, np.diag([0.1, -0.2, 0.25]), psd=False)
+
+
+def test_psd_tolerance_is_relative_with_a_floor():
+    # max(1e-3 lambda_max, 1e-7 kg m^2), lambda_max the largest principal moment.
+    R = _rotation(np.random.default_rng(3))
+    assert psd_tolerance(R @ np.diag([0.05, 0.02, 0.0]) @ R.T) == pytest.approx(5e-5, rel=1e-12)
+    assert psd_tolerance(np.diag([1e-6, 0.0, 0.0])) == 1e-7
+    assert psd_tolerance(np.zeros((3, 3))) == 1e-7
+    assert psd_tolerance(-np.eye(3)) == 1e-7
+
+
+def test_nearest_psd_sets_negative_principal_moments_to_zero():
+    rng = np.random.default_rng(4)
+    R = _rotation(rng)
+    bad = R @ np.diag([0.3, 0.1, -0.05]) @ R.T
+    fixed = nearest_psd(bad)
+    np.testing.assert_allclose(fixed, R @ np.diag([0.3, 0.1, 0.0]) @ R.T, atol=1e-15)
+    np.testing.assert_array_equal(fixed, fixed.T)
+    # Nearest in the Frobenius norm: no other PSD matrix tried is closer (distance 0.05).
+    best = np.linalg.norm(fixed - bad)
+    assert best == pytest.approx(0.05, rel=1e-12)
+    for _ in range(200):
+        A = rng.normal(0.0, 0.05, (3, 3))
+        candidate = fixed + A @ A.T * rng.uniform(0, 1)
+        assert np.linalg.norm(candidate - bad) >= best - 1e-15
+    np.testing.assert_allclose(nearest_psd(GOOD), GOOD, atol=1e-16)
 
 
 # ---------------------------------------------------------------- spatial.py algebra
