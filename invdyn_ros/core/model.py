@@ -164,13 +164,7 @@ class RobotModel:
         ``strict_inertia=False`` replaced by the nearest valid one. What was ignored or replaced
         is issued as a URDFWarning and kept in :attr:`warnings`.
         """
-        from invdyn_ros.description.urdf import model_from_urdf_string
-        model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
-                                       gravity=gravity, strict_inertia=strict_inertia)
-        if urdf_dynamics:
-            from invdyn_ros.description.parameters import from_urdf
-            model = model.with_parameters(from_urdf(xml))
-        return model
+        return cls._from_urdf(xml, base_link, tip_link, gravity, urdf_dynamics, strict_inertia)
 
     @classmethod
     def from_urdf_file(cls, path, base_link: Optional[str] = None,
@@ -180,9 +174,22 @@ class RobotModel:
                        strict_inertia: bool = True) -> 'RobotModel':
         """Build a model from a URDF file; see :meth:`from_urdf_string`."""
         from invdyn_ros.description.urdf import read_urdf_file
-        return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
-                                    tip_link=tip_link, gravity=gravity,
-                                    urdf_dynamics=urdf_dynamics, strict_inertia=strict_inertia)
+        return cls._from_urdf(read_urdf_file(path), base_link, tip_link, gravity, urdf_dynamics,
+                              strict_inertia)
+
+    @classmethod
+    def _from_urdf(cls, xml: Union[str, bytes], base_link: Optional[str],
+                   tip_link: Optional[str], gravity: Sequence[float], urdf_dynamics: bool,
+                   strict_inertia: bool) -> 'RobotModel':
+        from invdyn_ros.description.urdf import model_from_urdf_string
+        # stacklevel 4: a URDFWarning points at the caller of from_urdf_string/from_urdf_file.
+        model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
+                                       gravity=gravity, strict_inertia=strict_inertia,
+                                       stacklevel=4)
+        if urdf_dynamics:
+            from invdyn_ros.description.parameters import from_urdf
+            model = model.with_parameters(from_urdf(xml))
+        return model
 
     def with_payload(self, mass: float, com: Sequence[float],
                      inertia: Sequence[float]) -> 'RobotModel':

@@ -270,12 +270,13 @@ def _link_parts(link: Link, inertia: Optional[Array], T_body_link: Array) -> Opt
 def model_from_urdf_string(cls: Callable[..., Model], xml: Union[str, bytes],
                            base_link: Optional[str] = None, tip_link: Optional[str] = None,
                            gravity: Sequence[float] = (0.0, 0.0, -9.81),
-                           strict_inertia: bool = True) -> Model:
+                           strict_inertia: bool = True, stacklevel: int = 2) -> Model:
     """
     Build ``cls`` (RobotModel) from URDF text: see RobotModel.from_urdf_string.
 
-    Each fix-up of the description is issued as a URDFWarning once the model is built, and
-    handed to ``cls`` as ``warnings``: the ``<mimic>`` ones, then the inertias, each in document
+    Each fix-up of the description is issued as a URDFWarning once the model is built (with
+    ``stacklevel`` as warnings.warn takes it, 2: this function's caller), and handed to ``cls`` as
+    ``warnings``: the ``<mimic>`` ones, then the inertias, each in document
     order.
     """
     try:
@@ -341,8 +342,8 @@ def model_from_urdf_string(cls: Callable[..., Model], xml: Union[str, bytes],
         axis=[b['axis'] for b in bodies], R_home=[b['M'][:3, :3] for b in bodies],
         p_home=[b['M'][:3, 3] for b in bodies], G=G, link_frames=link_frames,
         link_inertials=link_inertials, warnings=tuple(notes))
-    for note in notes:  # 3: the caller of RobotModel.from_urdf_string
-        warnings.warn(note, URDFWarning, stacklevel=3)
+    for note in notes:
+        warnings.warn(note, URDFWarning, stacklevel=stacklevel)
     return model
 
 

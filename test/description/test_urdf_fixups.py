@@ -163,8 +163,9 @@ def test_impossible_inertia_is_projected_when_not_strict(tmp_path):
     _same_dynamics(model, _silent(_robot(f'<inertia {_inertia_attrs(_FIXED)}/>')))
     path = tmp_path / 'r.urdf'
     path.write_text(xml)
-    with pytest.warns(URDFWarning):
+    with pytest.warns(URDFWarning) as record:
         assert RobotModel.from_urdf_file(path, strict_inertia=False).warnings == tuple(expected)
+    assert [w.filename for w in record] == [__file__]
     with pytest.raises(URDFError, match="link 'body'"):
         RobotModel.from_urdf_file(path)
 
