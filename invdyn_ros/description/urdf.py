@@ -4,9 +4,10 @@ URDF → RobotModel: safe XML, strict element checks, yourdfpy, tree checks, fix
 
 yourdfpy fills gaps with defaults (a missing ``ixx`` becomes 1.0), so every number it would default
 is first checked here on the raw XML, and every error names the link or joint at fault. What real
-vendors' files get wrong but Pinocchio and KDL accept (a ``<mimic>`` on a fixed joint or naming no
-joint, an impossible inertia when ``strict_inertia`` is off) is fixed up and reported: each fix is
-one :class:`~invdyn_ros.errors.URDFWarning`, and the model keeps their texts (``warnings``).
+vendors' files get wrong but Pinocchio and KDL accept (a ``<mimic>`` on a fixed joint or of a joint
+that does not exist, an impossible inertia when ``strict_inertia`` is off) is fixed up and
+reported: each fix is one :class:`~invdyn_ros.errors.URDFWarning`, and the model keeps their texts
+(``warnings``).
 """
 import io
 import os
