@@ -9,7 +9,7 @@ Inertias [kg m^2] about the CoM; the references are closed forms, not our output
 """
 import warnings
 
-from invdyn_ros import InvdynWarning, RobotModel, URDFError, URDFWarning
+from invdyn_ros import InvdynWarning, ModelParameters, RobotModel, URDFError, URDFWarning
 import numpy as np
 import pytest
 
@@ -218,5 +218,8 @@ def test_warnings_are_the_packages_own_and_stay_with_the_model():
     assert [w.split(':')[0] for w in model.warnings] == ["joint 'cap_joint'", "link 'body'"]
     assert model.with_payload(0.5, (0, 0, 0.1), (1e-3, 0, 0, 1e-3, 0, 1e-3)).warnings \
         == model.warnings
+    friction = ModelParameters.from_dict({'invdyn_model_parameters': 1, 'robot': 'r',
+                                          'joints': {'elbow': {'friction': {'viscous': 0.1}}}})
+    assert model.with_parameters(friction).warnings == model.warnings
     # A model built without fix-ups issues nothing and keeps nothing.
     _silent(_robot())
