@@ -7,19 +7,24 @@ dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one c
 """
 import os
 import threading
-from typing import Dict, NamedTuple, NoReturn, Optional, Sequence, Tuple, Union
+from typing import (
+    Any, Dict, List, Mapping, NamedTuple, NoReturn, Optional, Protocol, Sequence, Tuple, Union,
+)
 
-from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform_spatial_inertia
+from invdyn_ros.core.inertia import (
+    check_inertia, compound, rotated_inertia, spatial_inertia_at, transform_spatial_inertia,
+)
 from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.kernels.jitcache import ensure_fresh_cache
-from invdyn_ros.core.kernels.layout import pack_bodies, pack_context
+from invdyn_ros.core.kernels.layout import ARMATURE, INV_SCALE, N_TERMS, pack_bodies, pack_context
 from invdyn_ros.core.kernels.status import (
     KernelError, NonFiniteInput, NonFiniteResult, NotPositiveDefinite,
 )
 from invdyn_ros.core.spatial import inv_T
-from invdyn_ros.errors import DynamicsError, InertiaError, StateError
+from invdyn_ros.errors import DynamicsError, InertiaError, ParametersError, StateError
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -53,6 +58,30 @@ class BodyArrays(NamedTuple):
     G: np.ndarray
     tip_body: int
     T_tip_body: np.ndarray
+
+
+Part = Tuple[float, np.ndarray, np.ndarray]
+"""(mass [kg], com (3,) [m], I_com (3, 3) [kg m²]) of a rigid part in a body's frame."""
+
+
+class Parameters(Protocol):
+    """What :meth:`RobotModel.with_parameters` reads (``invdyn_ros.ModelParameters``)."""
+
+    @property
+    def robot(self) -> str:
+        """Return the robot name the parameters are for."""
+
+    @property
+    def joints(self) -> Mapping[str, Any]:
+        """Return each named joint's armature and friction."""
+
+    @property
+    def links(self) -> Mapping[str, Any]:
+        """Return each named link's inertial."""
+
+    @property
+    def source(self) -> Optional[str]:
+        """Return the file the parameters came from, or None."""
 
 
 def _frozen(x: ArrayLike) -> np.ndarray:
@@ -98,7 +127,10 @@ class RobotModel:
                  R_home: ArrayLike, p_home: ArrayLike, G: ArrayLike,
                  link_frames: Dict[str, Tuple[int, np.ndarray]],
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
-                 G_unloaded: Optional[ArrayLike] = None) -> None:
+                 G_unloaded: Optional[ArrayLike] = None, parameters: Optional[Parameters] = None,
+                 joint_terms_: Optional[np.ndarray] = None,
+                 link_inertials: Optional[Mapping[str, Optional[Part]]] = None,
+                 warnings: Sequence[str] = ()) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -106,11 +138,20 @@ class RobotModel:
         self._gravity = _frozen(np.asarray(gravity, dtype=float).reshape(3))
         self._body_joints = tuple(body_joints)
         self._link_frames = {name: (int(b), _frozen(T)) for name, (b, T) in link_frames.items()}
-        self._parts = {'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off,
-                       'axis': axis, 'R_home': R_home, 'p_home': p_home}
+        self._parts: Dict[str, Any] = {
+            'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off, 'axis': axis,
+            'R_home': R_home, 'p_home': p_home}
         self._G = _frozen(G)
         self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
         self._payload = payload
+        self._parameters = parameters
+        # Each modelled link's (mass, com, I_com) in its body's frame as the URDF gives it (None:
+        # massless), so that a parameters file can replace one and the body be lumped again.
+        self._link_inertials = dict(link_inertials or {})
+        # (n, 5) per-joint armature and friction (joint_terms), or None: a model without them
+        # never calls those kernels.
+        self._jt = joint_terms_
+        self._warnings = tuple(str(w) for w in warnings)
         # Before the first kernel loads: drop cached kernels compiled from older sources.
         ensure_fresh_cache()
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
@@ -135,25 +176,45 @@ class RobotModel:
     @classmethod
     def from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
                          tip_link: Optional[str] = None,
-                         gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+                         gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                         urdf_dynamics: bool = False,
+                         strict_inertia: bool = True) -> 'RobotModel':
         """
         Build a model from URDF text; raise URDFError naming the culprit on bad input.
 
         ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
+        ``urdf_dynamics``: take joint friction from ``<dynamics damping friction>`` and armature
+        from Drake's rotor tags (off by default: many URDFs carry simulation values there).
+        An inertia that is not positive semi-definite beyond rounding is a URDFError, or with
+        ``strict_inertia=False`` replaced by the nearest valid one. What was ignored or replaced
+        is issued as a URDFWarning and kept in :attr:`warnings`.
         """
-        from invdyn_ros.description.urdf import model_from_urdf_string
-        model: RobotModel = model_from_urdf_string(cls, xml, base_link=base_link,
-                                                   tip_link=tip_link, gravity=gravity)
-        return model
+        return cls._from_urdf(xml, base_link, tip_link, gravity, urdf_dynamics, strict_inertia)
 
     @classmethod
     def from_urdf_file(cls, path: Union[str, 'os.PathLike[str]'], base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
-                       gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
-        """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
+                       gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                       urdf_dynamics: bool = False,
+                       strict_inertia: bool = True) -> 'RobotModel':
+        """Build a model from a URDF file; see :meth:`from_urdf_string`."""
         from invdyn_ros.description.urdf import read_urdf_file
-        return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
-                                    tip_link=tip_link, gravity=gravity)
+        return cls._from_urdf(read_urdf_file(path), base_link, tip_link, gravity, urdf_dynamics,
+                              strict_inertia)
+
+    @classmethod
+    def _from_urdf(cls, xml: Union[str, bytes], base_link: Optional[str],
+                   tip_link: Optional[str], gravity: Sequence[float], urdf_dynamics: bool,
+                   strict_inertia: bool) -> 'RobotModel':
+        from invdyn_ros.description.urdf import model_from_urdf_string
+        # stacklevel 4: a URDFWarning points at the caller of from_urdf_string/from_urdf_file.
+        model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
+                                       gravity=gravity, strict_inertia=strict_inertia,
+                                       stacklevel=4)
+        if urdf_dynamics:
+            from invdyn_ros.description.parameters import from_urdf
+            model = model.with_parameters(from_urdf(xml))
+        return model
 
     def with_payload(self, mass: float, com: ArrayLike, inertia: ArrayLike) -> 'RobotModel':
         """
@@ -187,7 +248,65 @@ class RobotModel:
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             G_unloaded=self._G_unloaded, payload=(mass, _frozen(c), _frozen(I_com)),
-            **self._parts)
+            parameters=self._parameters, joint_terms_=self._jt,
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+
+    def with_parameters(self, params: Parameters) -> 'RobotModel':
+        """
+        Return a copy with the joint friction and armature of ``params`` (ModelParameters).
+
+        Joints ``params`` does not name get none; this model is unchanged. Raise
+        ParametersError, naming the source, for another robot or a joint the model does not
+        actuate. (Link inertials of ``params.links`` are applied by ``from_urdf_*``.)
+        """
+        where = params.source or 'model parameters'
+        if params.robot != self._robot_name:
+            raise ParametersError(f"{where}: robot '{params.robot}' is not this model's robot "
+                                  f"'{self._robot_name}'")
+        index = {name: j for j, name in enumerate(self._joint_names)}
+        jt = np.zeros((len(index), N_TERMS))
+        jt[:, INV_SCALE] = 1.0
+        for name, joint in params.joints.items():
+            if name not in index:
+                what = ('a mimic joint (give its terms to the joint it follows)'
+                        if name in self._body_joints else 'not an actuated joint of the model')
+                raise ParametersError(f'{where}: joints.{name}: {what}')
+            f = joint.friction
+            jt[index[name]] = (joint.armature, f.coulomb, f.viscous, f.offset,
+                               1.0 / f.velocity_scale)
+        unused = not np.any(jt[:, :INV_SCALE])
+        G = self._lumped(params.links, where)
+        model = RobotModel(
+            robot_name=self._robot_name, joint_names=self._joint_names,
+            base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
+            body_joints=self._body_joints, link_frames=self._link_frames, G=G,
+            parameters=params, joint_terms_=None if unused else _frozen(jt),
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+        if self._payload is None:
+            return model
+        mass, com, I_com = self._payload
+        return model.with_payload(mass, com, I_com[np.triu_indices(3)])
+
+    def _lumped(self, links: Mapping[str, Any], where: str) -> np.ndarray:
+        """Return the bodies' payload-free 𝒢 with the inertials of ``links`` for the URDF's."""
+        parts: Dict[int, List[Part]] = {}
+        for name, part in self._link_inertials.items():
+            body, T_body_link = self._link_frames[name]
+            if name in links:
+                li = links[name]
+                R, p = T_body_link[:3, :3], T_body_link[:3, 3]
+                part = (float(li.mass), R @ np.asarray(li.com) + p,
+                        rotated_inertia(li.matrix(), R.T))
+            if part is not None and body >= 0:
+                parts.setdefault(body, []).append(part)
+        unknown = sorted(set(links) - set(self._link_inertials))
+        if unknown:
+            raise ParametersError(f'{where}: links.{unknown[0]}: not a modelled link of robot '
+                                  f"'{self._robot_name}'")
+        if not links:
+            return self._G_unloaded
+        return np.array([spatial_inertia_at(*compound(parts[k])) if k in parts
+                         else np.zeros((6, 6)) for k in range(len(self._body_joints))])
 
     # ------------------------------------------------------------------ description
     @property
@@ -243,6 +362,23 @@ class RobotModel:
         return self._payload
 
     @property
+    def parameters(self) -> Optional[Parameters]:
+        """Return the model parameters applied by :meth:`with_parameters`, or None."""
+        return self._parameters
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Return each joint's reflected rotor inertia [kg m² | kg] (zeros without any)."""
+        if self._jt is None:
+            return _frozen(self._zeros)
+        return _frozen(self._jt[:, ARMATURE])
+
+    @property
+    def warnings(self) -> Tuple[str, ...]:
+        """Return what the loader ignored or replaced in the description (URDFWarning texts)."""
+        return self._warnings
+
+    @property
     def total_mass(self) -> float:
         """Return the mass [kg] of all that moves (a payload on a moving tip included)."""
         return float(self._G[:, 3, 3].sum()) if len(self._G) else 0.0
@@ -254,7 +390,8 @@ class RobotModel:
                 + (f' (+{mimics} mimic)' if mimics else '')
                 + f", base '{self._base_link}', tip '{self._tip_link or '-'}', "
                 f'moving mass {self.total_mass:.3f} kg, gravity {self._gravity.tolist()} m/s²'
-                + (f', payload {self._payload[0]:.3f} kg' if self._payload else ''))
+                + (f', payload {self._payload[0]:.3f} kg' if self._payload else '')
+                + (f', parameters {self._parameters.source}' if self._parameters else ''))
 
     def __repr__(self) -> str:
         """Return the summary line."""
@@ -289,7 +426,8 @@ class RobotModel:
         raise StateError(f'tip_wrench has shape {w.shape}, expected (6,)'
                          + (f' or ({batch}, 6)' if batch else ''))
 
-    def _fail(self, err: KernelError, what: str, **inputs: np.ndarray) -> NoReturn:
+    @staticmethod
+    def _fail(err: KernelError, what: str, **inputs: np.ndarray) -> NoReturn:
         """
         Raise for a kernel's failure the package's exception, naming the argument (and row).
 
@@ -316,12 +454,15 @@ class RobotModel:
 
     # ------------------------------------------------------------------ dynamics
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike,
-                         tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
+                         tip_wrench: Optional[ArrayLike] = None,
+                         friction_velocity: Optional[ArrayLike] = None) -> np.ndarray:
         """
-        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip by the recursive Newton–Euler method.
+        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip (+ joint terms) by Newton–Euler.
 
         ``tip_wrench`` is F_tip = (m [N m], f [N]): exerted by tip_link on the environment, in
-        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6).
+        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6). With model
+        parameters, τ also holds armature·a and the friction τ_f evaluated at
+        ``friction_velocity`` (shaped like v), or at ``v`` when it is None.
         """
         # The per-message path (one float64 state): no conversion, one compiled call.
         if (q.__class__ is _ND and v.__class__ is _ND and a.__class__ is _ND
@@ -331,13 +472,52 @@ class RobotModel:
             tau = np.empty(self._shape)
             try:
                 dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
-                return tau
             except KernelError as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
+            if self._jt is not None:
+                if friction_velocity is None:  # v was checked by the kernel
+                    if not joint_terms.add_one(self._jt, a, v, tau):
+                        self._overflow('inverse_dynamics')
+                else:
+                    self._add_joint_terms(tau, a, friction_velocity)
+            return tau
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
-        return self._rnea('inverse_dynamics', self._ctx, q, self._state(v, 'v', batch),
-                          self._state(a, 'a', batch), self._wrench(tip_wrench, batch))
+        v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
+        tau = self._rnea('inverse_dynamics', self._ctx, q, v, a, self._wrench(tip_wrench, batch))
+        if self._jt is not None:
+            if friction_velocity is None:  # v was checked by the kernel
+                add = joint_terms.add_one if batch == 0 else joint_terms.add_many
+                if not add(self._jt, a, v, tau):
+                    self._overflow('inverse_dynamics')
+            else:
+                self._add_joint_terms(tau, a, friction_velocity)
+        return tau
+
+    def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf: ArrayLike) -> None:
+        """Add armature·a + τ_f(vf) to τ (one state or a batch) in place."""
+        assert self._jt is not None  # called for models with joint terms only
+        vf = self._state(vf, 'friction_velocity', 0 if tau.ndim == 1 else tau.shape[0])
+        if not np.all(np.isfinite(vf)):
+            raise StateError('inverse_dynamics: friction_velocity contains NaN or inf')
+        add = joint_terms.add_one if tau.ndim == 1 else joint_terms.add_many
+        if not add(self._jt, a, vf, tau):
+            self._overflow('inverse_dynamics')
+
+    @classmethod
+    def _overflow(cls, what: str) -> NoReturn:
+        """Raise for a kernel that answered a non-finite result (the joint-terms kernels)."""
+        cls._fail(NonFiniteResult(), what)
+
+    def friction_torques(self, v: ArrayLike) -> np.ndarray:
+        """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""
+        v = self._state(v, 'v')
+        if not np.all(np.isfinite(v)):
+            raise StateError('friction_torques: v contains NaN or inf')
+        if self._jt is None:
+            return np.zeros(v.shape)
+        out = joint_terms.friction(self._jt, v.reshape(-1, self.nq))
+        return out.reshape(v.shape)
 
     def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v: Optional[np.ndarray] = None,
               a: Optional[np.ndarray] = None, w: Optional[np.ndarray] = None) -> np.ndarray:
@@ -372,25 +552,36 @@ class RobotModel:
         return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
 
     def mass_matrix(self, q: ArrayLike) -> np.ndarray:
-        """Return the joint-space mass matrix M(q), (n, n) or (N, n, n), by composite bodies."""
+        """Return the joint-space mass matrix M(q) (+ diag(armature)), (n, n) or (N, n, n)."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         try:
             if q.ndim == 2:
                 with _BATCH_LOCK:
-                    return crba.crba_many(self._fb, q)
-            return crba.crba_one(self._fb, q)
+                    M = crba.crba_many(self._fb, q)
+            else:
+                M = crba.crba_one(self._fb, q)
         except KernelError as err:
             self._fail(err, 'mass_matrix', q=q)
+        if self._jt is not None:
+            idx = np.arange(self.nq)
+            M[..., idx, idx] += self._jt[:, ARMATURE]
+        return M
 
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
                          tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
-        """Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation."""
+        """
+        Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation.
+
+        With model parameters M holds the armature and h the friction τ_f(v).
+        """
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
         v = self._state(v, 'v', batch)
         tau = self._state(tau, 'tau', batch)
         w = self._wrench(tip_wrench, batch)
+        if self._jt is not None:
+            return self._forward_with_joint_terms(q, v, tau, w)
         try:
             if batch:
                 with _BATCH_LOCK:
@@ -398,6 +589,23 @@ class RobotModel:
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
         except KernelError as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
+
+    def _forward_with_joint_terms(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                                  w: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(tau)):
+            raise StateError('forward_dynamics: tau contains NaN or inf')
+        h = self._rnea('forward_dynamics', self._ctx, q, v, None, w)
+        rhs = tau - h - self.friction_torques(v)
+        M = self.mass_matrix(q)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            self._fail(NotPositiveDefinite(), 'forward_dynamics')
+        y = np.linalg.solve(L, rhs[..., None])
+        a: np.ndarray = np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
+        if not np.all(np.isfinite(a)):
+            self._overflow('forward_dynamics')
+        return a
 
     def warm_up(self) -> None:
         """Compile (or load from the disk cache) every kernel now rather than on first use."""
@@ -409,6 +617,10 @@ class RobotModel:
         self.inverse_dynamics(big, big, big)
         self.mass_matrix(q)
         self.mass_matrix(Q)
+        jt = np.zeros((self.nq, N_TERMS))
+        joint_terms.add_one(jt, q, q, np.zeros(self._shape))
+        joint_terms.add_many(jt, Q, Q, np.zeros(Q.shape))
+        joint_terms.friction(jt, Q)
         for args in ((q, q, q), (Q, Q, Q)):
             try:
                 self.forward_dynamics(*args)

@@ -11,7 +11,7 @@ from pathlib import Path
 from invdyn_ros import RobotModel
 from invdyn_ros.core.inertia import spatial_inertia_at, steiner
 from invdyn_ros.core.kernels import batch, layout
-from invdyn_ros.core.kernels.layout import BODY, CONST, CTX, Field, Layout, ROW
+from invdyn_ros.core.kernels.layout import BODY, CONST, CTX, Field, JOINT_TERMS, Layout, ROW
 import numpy as np
 import pytest
 
@@ -22,8 +22,8 @@ CASES = [(p.stem, None, False) for p in sorted(URDF_DIR.glob('*.urdf'))] + [
 INTEGER = ('parent', 'jtype', 'src')
 
 
-@pytest.mark.parametrize('layout_table', [BODY, CTX, ROW, CONST],
-                         ids=['BODY', 'CTX', 'ROW', 'CONST'])
+@pytest.mark.parametrize('layout_table', [BODY, CTX, JOINT_TERMS, ROW, CONST],
+                         ids=['BODY', 'CTX', 'JOINT_TERMS', 'ROW', 'CONST'])
 def test_columns_tile_the_row_in_table_order(layout_table):
     column = 0
     for f in layout_table.fields:
@@ -45,6 +45,11 @@ def test_the_kernels_constants_are_the_tables_columns():
     for const, name in ctx.items():
         assert getattr(layout, const) == CTX.start(name), const
     assert layout.N_CTX == CTX.width == 19
+    terms = {'ARMATURE': 'armature', 'COULOMB': 'coulomb', 'VISCOUS': 'viscous',
+             'OFFSET': 'offset', 'INV_SCALE': 'inv_scale'}
+    for const, name in terms.items():
+        assert getattr(layout, const) == JOINT_TERMS.start(name), const
+    assert layout.N_TERMS == JOINT_TERMS.width == 5
     assert batch.STRIDE == ROW.width * batch.PITCH and batch.N_CONST == CONST.width
     assert batch.C_MASS == CONST.start('mass') and int(batch.O_TH) == ROW.start('th') * batch.PITCH
     # What the batch kernel's loops assume of its tables (copies of 12 twist quantities, one loop

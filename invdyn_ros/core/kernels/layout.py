@@ -11,6 +11,9 @@ arguments:
 * ``ctx`` (CTX.width,): what one model's calls differ in: the base acceleration 𝒱̇₀ = (0, −g)
   and the tip frame (full dynamics, gravity only, velocity products only).
 
+* ``jt`` (n, JOINT_TERMS.width): per actuated joint, armature and friction (models with model
+  parameters only).
+
 The batch kernel's scratch row (:data:`ROW`) and per-body constants (:data:`CONST`) are laid
 out by tables here too.
 
@@ -126,6 +129,15 @@ CTX = Layout((
 ))
 """The context vector ``ctx``."""
 
+JOINT_TERMS = Layout((
+    Field('armature', (), 'reflected rotor inertia [kg m² | kg], added to M and as armature·a'),
+    Field('coulomb', (), 'Coulomb friction [N m | N]: coulomb·tanh(v / velocity_scale)'),
+    Field('viscous', (), 'viscous friction [N m s/rad | N s/m]: viscous·v'),
+    Field('offset', (), 'constant friction offset [N m | N]'),
+    Field('inv_scale', (), '1 / velocity_scale [s/rad | s/m] of the Coulomb term'),
+))
+"""A row of ``jt`` (kernels ``joint_terms``): one actuated joint's armature and friction."""
+
 # First columns as plain ints, the kernels' compile-time constants.
 R0, P0, AX0, G0 = (BODY.start(n) for n in ('R_home', 'p_home', 'axis', 'G'))
 MUL, OFF, PARENT, JTYPE, SRC = (BODY.start(n) for n in ('mul', 'off', 'parent', 'jtype', 'src'))
@@ -134,6 +146,9 @@ N_FLOAT = BODY.width
 CTX_DV0, CTX_RT0, CTX_PT0, CTX_TIP_BODY = (CTX.start(n) for n in ('dV0', 'R_tip', 'p_tip',
                                                                   'tip_body'))
 N_CTX = CTX.width
+ARMATURE, COULOMB, VISCOUS, OFFSET, INV_SCALE = (JOINT_TERMS.start(n) for n in (
+    'armature', 'coulomb', 'viscous', 'offset', 'inv_scale'))
+N_TERMS = JOINT_TERMS.width
 
 # The batch kernel's (``batch``) own tables. Its scratch holds, per body, ROW's quantities, each
 # a run of samples; its per-body constants are a CONST row, built from ``fb`` by the kernel.
