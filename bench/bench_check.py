@@ -17,12 +17,12 @@ import time
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'test' / 'support'))
+sys.path[:0] = [str(ROOT), str(ROOT / 'test' / 'support')]
 
 from bagfactory import excitation, make_bag, wrenches  # noqa: E402, I100
 from invdyn_ros import RobotModel  # noqa: E402
-from invdyn_ros.bag.check import compute  # noqa: E402
-from invdyn_ros.cli.check import build_parser  # noqa: E402
+from invdyn_ros.bag.check import check  # noqa: E402
+from invdyn_ros.cli.check import build_parser, options  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 from rosbags.typesys import get_typestore, Stores  # noqa: E402
 
@@ -73,21 +73,21 @@ def main() -> None:
                         reference_topic='/reference_torques')
         count = read_and_deserialise(path)
         runs = {
-            'check (accel topic)': build_parser().parse_args([str(path)]),
-            'check (estimated accel)': build_parser().parse_args(
-                [str(path), '--accel-source', 'estimate']),
-            'check (--reference-topic)': build_parser().parse_args(
-                [str(path), '--reference-topic', '/reference_torques']),
+            'check (accel topic)': options(build_parser().parse_args([str(path)])),
+            'check (estimated accel)': options(build_parser().parse_args(
+                [str(path), '--accel-source', 'estimate'])),
+            'check (--reference-topic)': options(build_parser().parse_args(
+                [str(path), '--reference-topic', '/reference_torques'])),
         }
         for args in runs.values():
-            compute(args)
+            check(args)
         base = best_of(lambda: read_and_deserialise(path))
         size = sum(f.stat().st_size for f in path.iterdir()) / 1e6
         print(f'bench_check: {len(traj.t)} joint states, {count} messages, {size:.1f} MB MCAP '
               f'({opts.duration:g} s at {opts.rate:g} Hz, arm7)')
         print(f'  read + deserialise all messages: {base * 1e3:8.1f} ms')
         for name, args in runs.items():
-            took = best_of(lambda: compute(args))
+            took = best_of(lambda: check(args))
             print(f'  {name + ":":32s} {took * 1e3:8.1f} ms   ratio {took / base:.2f} '
                   f'(limit 1.50)')
         cold_base = _cold([sys.executable, '-c', BASELINE, str(path)])

@@ -257,6 +257,22 @@ class PinOracle:
         pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))
         return self.data.oMf[self.model.getFrameId(link, pin.BODY)].homogeneous.copy()
 
+    def wrench_at(self, q, wrench, frame: str, link: str) -> np.ndarray:
+        """
+        Re-express wrenches (m, f) given in ``frame`` (at its origin) in ``link`` at its origin.
+
+        Pinocchio's own kinematics and force action: ℱ_link = (oMf_frame⁻¹ oMf_link)⁻¹ · ℱ_frame.
+        q (n,) with wrench (6,), or q (N, n) with wrench (N, 6).
+        """
+        q, w = np.asarray(q, dtype=float), np.asarray(wrench, dtype=float)
+        if q.ndim == 2:
+            return np.stack([self.wrench_at(qk, wk, frame, link) for qk, wk in zip(q, w)])
+        pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))
+        pose = self.data.oMf[self.model.getFrameId(frame, pin.BODY)]
+        target = self.data.oMf[self.model.getFrameId(link, pin.BODY)]
+        moved = (pose.inverse() * target).actInv(pin.Force(w[3:], w[:3]))
+        return np.concatenate([moved.angular, moved.linear])
+
     def add_payload(self, link: str, mass: float, com, inertia6) -> None:
         """Add a rigid load: mass [kg], com [m] in the link frame, inertia6 about the CoM."""
         ixx, ixy, ixz, iyy, iyz, izz = inertia6

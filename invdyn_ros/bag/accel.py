@@ -40,12 +40,32 @@ def estimate_acceleration(t: np.ndarray, v: np.ndarray, half_window: float = DEF
     count = t.shape[0]
     if t.ndim != 1 or v.shape[0] != count:
         raise ValueError(f't {t.shape} and v {v.shape} must have the same number of samples')
-    if not half_window > 0.0:
-        raise ValueError(f'half_window must be > 0 s, got {half_window}')
+    check_window(half_window)
     if count and np.any(np.diff(t) < 0.0):
         raise ValueError('time stamps must be non-decreasing')
     if np.unique(t).size < 3:
         raise ValueError(f'need samples at three distinct times at least, got {np.unique(t).size}')
+    accel = local_fit(t, v, half_window, min_points)
+    return accel[:, 0] if squeeze else accel
+
+
+def check_window(half_window: float) -> None:
+    """Raise ValueError unless the half window h [s] is > 0."""
+    if not half_window > 0.0:
+        raise ValueError(f'half_window must be > 0 s, got {half_window}')
+
+
+def local_fit(t: np.ndarray, v: np.ndarray, half_window: float,
+              min_points: int = 5) -> np.ndarray:
+    """
+    Return the fit's slopes (N, n) for sorted times t (N,) [s] and velocities v (N, n).
+
+    The unchecked core of `estimate_acceleration` (the caller validates). Each sample's value
+    depends only on the samples in its window, summed in the same order wherever the window
+    sits, so a run over a slice of the record that holds a sample's window (plus `min_points`
+    samples either side, room to grow) gives that sample bit for bit the whole record's value.
+    """
+    count = t.shape[0]
     lo, hi = _windows(t, half_window, max(3, min_points))
     # Offsets are scaled by h so that the 3x3 normal equations stay well conditioned.
     sums = np.zeros((5, count))
@@ -71,8 +91,7 @@ def estimate_acceleration(t: np.ndarray, v: np.ndarray, half_window: float = DEF
     coeffs[~singular] = np.linalg.solve(normal[~singular], rhs[~singular])
     if np.any(singular):
         coeffs[singular] = np.linalg.pinv(normal[singular]) @ rhs[singular]
-    accel = coeffs[:, 1, :] / half_window
-    return accel[:, 0] if squeeze else accel
+    return coeffs[:, 1, :] / half_window
 
 
 def _windows(t: np.ndarray, h: float, min_points: int) -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,24 @@ def pair(src_stamp: np.ndarray, src_log: np.ndarray, dst_stamp: np.ndarray,
     message logged before them. Without stamps: the latest message logged before the sample.
     The age is the sample's time minus its partner's on the time base that paired them.
     """
-    if stamps_usable(src_stamp) and stamps_usable(dst_stamp):
+    by_stamp = stamps_usable(src_stamp) and stamps_usable(dst_stamp)
+    idx, age, fallback = pair_rows(src_stamp, src_log, dst_stamp, dst_log, exact, by_stamp)
+    return idx, pairing(exact, by_stamp, fallback), age
+
+
+def pair_rows(src_stamp: np.ndarray, src_log: np.ndarray, dst_stamp: np.ndarray,
+              dst_log: np.ndarray, exact: bool,
+              by_stamp: bool) -> tuple[np.ndarray, np.ndarray, int]:
+    """
+    Pair as `pair` does, on the time base given (`by_stamp`: header stamps, else receive times).
+
+    Returns (indices, age [ns], how many exact matches fell back to the receive time). A chunked
+    check decides `by_stamp` once for the whole bag and pairs each chunk with this.
+    """
+    if not src_log.size:  # nothing to pair with (yet): every sample is left without
+        return (np.full(dst_log.shape, -1, dtype=np.intp), np.zeros(dst_log.shape, np.int64),
+                int(dst_log.size) if by_stamp and exact else 0)
+    if by_stamp:
         if exact:
             idx = match_equal(src_stamp, dst_stamp)
             age = np.zeros(dst_stamp.shape, dtype=np.int64)
@@ -56,10 +73,17 @@ def pair(src_stamp: np.ndarray, src_log: np.ndarray, dst_stamp: np.ndarray,
             if np.any(miss):
                 idx[miss] = hold_last(src_log, dst_log[miss])
                 age[miss] = dst_log[miss] - src_log[np.maximum(idx[miss], 0)]
-            how = 'equal stamps' if not np.any(miss) else (
-                f'equal stamps ({int(np.sum(miss))} by receive time)')
-            return idx, how, age
+            return idx, age, int(np.sum(miss))
         idx = hold_last(src_stamp, dst_stamp)
-        return idx, 'latest stamp', dst_stamp - src_stamp[np.maximum(idx, 0)]
+        return idx, dst_stamp - src_stamp[np.maximum(idx, 0)], 0
     idx = hold_last(src_log, dst_log)
-    return idx, 'receive time', dst_log - src_log[np.maximum(idx, 0)]
+    return idx, dst_log - src_log[np.maximum(idx, 0)], 0
+
+
+def pairing(exact: bool, by_stamp: bool, fallback: int) -> str:
+    """Name how messages were paired (for reports), given `pair_rows`' arguments and count."""
+    if not by_stamp:
+        return 'receive time'
+    if not exact:
+        return 'latest stamp'
+    return 'equal stamps' if not fallback else f'equal stamps ({fallback} by receive time)'

@@ -66,11 +66,11 @@ def judge(bag: str | os.PathLike, answers_topic: str = '/feedforward_torques',
     else from `bag` itself. `tol` is relative to max(1, largest |torque|); N m | N.
     """
     if answers_bag is None:
-        result = check(CheckOptions(str(bag), reference_topic=answers_topic))
+        result = check(CheckOptions(str(bag), reference_topic=answers_topic, keep_samples=True))
         rows = np.flatnonzero(result.inputs['compared'])
         answers = result.reference
     else:
-        result = check(CheckOptions(str(bag), compare=False))
+        result = check(CheckOptions(str(bag), compare=False, keep_samples=True))
         names = result.joint_names
         given = efforts(answers_bag, answers_topic, names)
         idx = match_equal(given.stamp_ns, result.all_stamps)

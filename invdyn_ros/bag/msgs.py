@@ -257,3 +257,24 @@ def joint_trajectory_cdr(stamp: int, names: Sequence[str], accelerations,
         time_from_start=types['builtin_interfaces/msg/Duration'](sec=0, nanosec=0))
     msg = types[JOINT_TRAJECTORY](header=header, joint_names=list(names), points=[point])
     return bytes(store.serialize_cdr(msg, JOINT_TRAJECTORY))
+
+
+def joint_state_cdrs(stamps: np.ndarray, names: Sequence[str], effort: np.ndarray) -> list:
+    """
+    Serialise many sensor_msgs/JointState (stamps [ns] (N,), effort (N, n)) to CDR bytes.
+
+    One message is serialised by rosbags and the others are copies with their stamp and efforts
+    written in (the layout depends only on the names and array lengths): the same bytes as
+    `joint_state_cdr` per message, at a fraction of the cost.
+    """
+    count, n = effort.shape
+    template = joint_state_cdr(0, names, effort=np.zeros(n))
+    _, _, arrays = fastcdr.joint_state_layout(template)
+    data = arrays[2][2]  # the effort array's first double
+    block = np.tile(np.frombuffer(template, dtype=np.uint8), (count, 1))
+    stamps = np.asarray(stamps, dtype=np.int64)
+    block[:, 4:8] = (stamps // 1_000_000_000).astype('<i4').view(np.uint8).reshape(count, 4)
+    block[:, 8:12] = (stamps % 1_000_000_000).astype('<u4').view(np.uint8).reshape(count, 4)
+    block[:, data:data + 8 * n] = np.ascontiguousarray(effort, dtype='<f8').view(
+        np.uint8).reshape(count, 8 * n)
+    return [row.tobytes() for row in block]

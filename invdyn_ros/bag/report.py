@@ -6,31 +6,30 @@ Torques are N m for revolute joints and N for prismatic ones; errors are compute
 """
 from __future__ import annotations
 
+from collections import deque
+from contextlib import contextmanager
 import json
+from typing import Optional
 
 from invdyn_ros.bag import msgs
 from invdyn_ros.bag.bagio import BagReader, BagWriter
 from invdyn_ros.bag.result import CheckResult
+from invdyn_ros.bag.stats import Summary
+from invdyn_ros.errors import BagError
 import numpy as np
 
 
 def statistics(result: CheckResult) -> dict[str, np.ndarray]:
     """Per-joint RMS and max abs error, correlation and reference RMS, in joint order."""
-    err = result.computed - result.reference
-    rms = np.sqrt(np.mean(err ** 2, axis=0))
-    max_abs = np.max(np.abs(err), axis=0)
-    ref_rms = np.sqrt(np.mean(result.reference ** 2, axis=0))
-    corr = np.full(err.shape[1], np.nan)
-    for j in range(err.shape[1]):
-        a, b = result.computed[:, j], result.reference[:, j]
-        if a.size > 1 and np.std(a) > 0 and np.std(b) > 0:
-            corr[j] = float(np.corrcoef(a, b)[0, 1])
-    return {'rms_error': rms, 'max_abs_error': max_abs, 'correlation': corr,
-            'reference_rms': ref_rms}
+    if result.summary is not None:
+        return result.summary.statistics()
+    return Summary.of(result.time, result.computed, result.reference).statistics()
 
 
 def _span(result: CheckResult) -> float:
     """Return the time span [s] of the compared samples (stamps need not be in order)."""
+    if result.summary is not None:
+        return result.summary.duration
     return float(result.time.max() - result.time.min()) if result.samples else 0.0
 
 
@@ -92,21 +91,29 @@ def json_text(result: CheckResult) -> str:
 
 
 def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
-    """Write a PNG: per joint, computed and reference over time, and their difference."""
+    """
+    Write a PNG: per joint, computed and reference over time, and their difference.
+
+    A long bag is drawn from every k-th compared sample (`result.shown`, at most 20 000).
+    """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
 
-    step = max(1, result.samples // max_points)
-    t = result.time[::step]
+    if result.shown is not None:
+        t, computed, reference = (result.shown[k] for k in ('time', 'computed', 'reference'))
+    else:
+        step = max(1, result.samples // max_points)
+        t, computed, reference = (x[::step] for x in (result.time, result.computed,
+                                                       result.reference))
     n = len(result.joint_names)
     fig, axes = plt.subplots(n, 2, figsize=(13, 1.9 * n + 1.0), sharex=True, squeeze=False)
     for j, name in enumerate(result.joint_names):
         ax_val, ax_res = axes[j]
-        ax_val.plot(t, result.reference[::step, j], color='0.55', lw=2.2, label='reference')
-        ax_val.plot(t, result.computed[::step, j], color='tab:blue', lw=1.0, label='computed')
+        ax_val.plot(t, reference[:, j], color='0.55', lw=2.2, label='reference')
+        ax_val.plot(t, computed[:, j], color='tab:blue', lw=1.0, label='computed')
         ax_val.set_ylabel(name, fontsize=8)
-        ax_res.plot(t, (result.computed - result.reference)[::step, j], color='tab:red', lw=0.8)
+        ax_res.plot(t, computed[:, j] - reference[:, j], color='tab:red', lw=0.8)
         ax_res.axhline(0.0, color='0.7', lw=0.6)
         ax_res.ticklabel_format(axis='y', style='sci', scilimits=(-3, 3))
     axes[0, 0].set_title(f'torque: computed vs {result.reference_source}', fontsize=9)
@@ -114,39 +121,71 @@ def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
     axes[0, 0].legend(loc='upper right', fontsize=7)
     axes[-1, 0].set_xlabel('time [s]')
     axes[-1, 1].set_xlabel('time [s]')
-    fig.suptitle(f'invdyn_check {result.bag} ({result.samples} samples; N m / N)', fontsize=10)
+    shown = f', {len(t)} shown' if len(t) < result.samples else ''
+    fig.suptitle(f'invdyn_check {result.bag} ({result.samples} samples{shown}; N m / N)',
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
-def write_output_bag(reader: BagReader, result: CheckResult, path: str,
-                     topic: str = '/computed_torques') -> None:
+class OutputBag:
     """
-    Copy the bag's messages into a new MCAP bag and add `topic` (sensor_msgs/JointState).
+    The --output bag, written while the check reads: every message of the bag plus `topic`.
 
-    Each computed message carries the joint state's header stamp and is logged at its receive
-    time; the bag appears under `path` only once complete.
+    `topic` (sensor_msgs/JointState, effort = computed torque) carries each joint state's
+    header stamp and is logged at its receive time, before the bag's messages of later log
+    times. Messages wait in `queue` until the torques of every joint state logged before them
+    are known (`flush`). The bag appears under its path only when complete (`close`).
     """
-    ok = np.flatnonzero(np.all(np.isfinite(result.all_computed), axis=1))
-    log = result.all_log[ok]
-    order = np.argsort(log, kind='stable')
-    rows = ok[order]
-    computed = [(int(result.all_log[k]), msgs.joint_state_cdr(
-        int(result.all_stamps[k]), result.joint_names, effort=result.all_computed[k]))
-        for k in rows]
-    with BagWriter(path, overwrite=True) as writer:
-        # An earlier check's output holds the topic already: the new torques replace it.
-        copied = [meta for meta in reader.topics.values() if meta.name != topic]
-        for meta in copied:
-            writer.add_topic(meta.name, meta.msgtype, latched=meta.latched,
-                             typestore=reader.typestore if reader.kind != 'rosbag1' else None)
-        writer.add_topic(topic, msgs.JOINT_STATE)
-        k = 0
-        for name, stamp, raw in reader.messages([meta.name for meta in copied]):
-            while k < len(computed) and computed[k][0] <= stamp:
-                writer.write(topic, *computed[k])
-                k += 1
-            writer.write(name, stamp, reader.cdr(raw, name))
-        for item in computed[k:]:
-            writer.write(topic, *item)
+
+    def __init__(self, reader: BagReader, path: str, topic: str = '/computed_torques') -> None:
+        """Open the new bag beside `path` under a temporary name; declare the topics."""
+        self.reader, self.path, self.topic = reader, path, topic
+        self.queue: deque = deque()  # (topic, log [ns], stored bytes) in read order
+        self._computed: deque = deque()  # (log [ns], CDR bytes) in log order
+        with self._guard():
+            self._writer = BagWriter(path, overwrite=True)
+            # An earlier check's output holds the topic already: the new torques replace it.
+            for meta in reader.topics.values():
+                if meta.name != topic:
+                    self._writer.add_topic(
+                        meta.name, meta.msgtype, latched=meta.latched,
+                        typestore=reader.typestore if reader.kind != 'rosbag1' else None)
+            self._writer.add_topic(topic, msgs.JOINT_STATE)
+
+    @contextmanager
+    def _guard(self):
+        try:
+            yield
+        except OSError as err:
+            raise BagError(f'--output {self.path}: {err}') from None
+
+    def computed(self, log: np.ndarray, cdrs: list) -> None:
+        """Queue computed messages (log times [ns], non-decreasing, after earlier ones)."""
+        self._computed.extend(zip(log.tolist(), cdrs))
+
+    def flush(self, before_ns: Optional[int]) -> None:
+        """Write the queued messages logged before `before_ns` (None: all, and the rest)."""
+        queue, computed, writer, topic = self.queue, self._computed, self._writer, self.topic
+        cdr = self.reader.cdr
+        with self._guard():
+            while queue and (before_ns is None or queue[0][1] < before_ns):
+                name, stamp, raw = queue.popleft()
+                while computed and computed[0][0] <= stamp:
+                    writer.write(topic, *computed.popleft())
+                if name != topic:
+                    writer.write(name, stamp, cdr(raw, name))
+            if before_ns is None:
+                while computed:
+                    writer.write(topic, *computed.popleft())
+
+    def close(self) -> None:
+        """Finish the bag and give it its name."""
+        with self._guard():
+            self.flush(None)
+            self._writer.close()
+
+    def abort(self) -> None:
+        """Drop the bag."""
+        self._writer.abort()

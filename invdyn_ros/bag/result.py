@@ -1,22 +1,30 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""The result of one offline check: computed and reference torques, and the inputs used."""
+"""The result of one offline check: its statistics, and on request the per-sample torques."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
+from invdyn_ros.bag.stats import Summary
 import numpy as np
 
 
 @dataclass(frozen=True)
 class CheckResult:
-    """Computed and reference torques [N m | N] on the samples that have both."""
+    """
+    What one check found; torques in N m (revolute joints) or N (prismatic ones).
+
+    `summary` always holds the statistics of the compared samples. The per-sample arrays
+    (`time` [s], `computed`, `reference` on the compared samples; the `all_*` arrays and
+    `inputs` on every joint state) are None unless the check was run with keep_samples=True:
+    a long bag is summarised chunk by chunk and its samples are not kept.
+    """
 
     bag: str
     joint_names: tuple
-    time: np.ndarray
-    computed: np.ndarray
-    reference: np.ndarray
+    time: Optional[np.ndarray]
+    computed: Optional[np.ndarray]
+    reference: Optional[np.ndarray]
     reference_source: str
     acceleration_source: str
     robot: str
@@ -27,8 +35,15 @@ class CheckResult:
     all_computed: Optional[np.ndarray] = None
     inputs: dict[str, Any] = field(default_factory=dict)
     """Per joint state (all of them): model, q, v, a, wrench (or None), compared (mask)."""
+    summary: Optional[Summary] = None
+    start_ns: int = 0
+    """Log (receive) time of the bag's first message [ns since the epoch]."""
+    shown: Optional[dict[str, np.ndarray]] = None
+    """Every k-th compared sample for plots: time (M,) [s], computed, reference (M, n)."""
 
     @property
     def samples(self) -> int:
         """Return the number of compared samples."""
+        if self.summary is not None:
+            return self.summary.count
         return int(self.computed.shape[0])

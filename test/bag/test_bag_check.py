@@ -6,7 +6,7 @@ import shutil
 import subprocess
 import sys
 
-from bagfactory import excitation, make_bag, URDF_DIR, wrenches
+from bagfactory import excitation, make_bag, oracle_torques, Trajectory, URDF_DIR, wrenches
 from invdyn_ros import RobotModel
 from invdyn_ros.bag import fastcdr, msgs
 from invdyn_ros.bag.bagio import BagReader, ros2_typestore
@@ -77,8 +77,9 @@ def test_estimated_accelerations_within_bound(tmp_path, capsys, arm, traj):
 
 def test_reference_topic_urdf_file_table_plot_output(tmp_path, capsys, arm, traj):
     """--reference-topic, --urdf, the table, --plot and --output (readable, with the new topic)."""
-    path = make_bag(tmp_path / 'ref', arm, traj, effort=False, reference_topic='/reference',
-                    wrench=wrenches(len(traj.t)), wrench_frame='tool0')
+    path = make_bag(tmp_path / 'ref', arm, traj, urdf=ARM, effort=False,
+                    reference_topic='/reference', wrench=wrenches(len(traj.t)),
+                    wrench_frame='tool0')
     png, out = tmp_path / 'check.png', tmp_path / 'out'
     rc = main([str(path), '--urdf', str(URDF_DIR / 'arm7.urdf'), '--reference-topic',
                '/reference', '--plot', str(png), '--output', str(out)])
@@ -95,6 +96,24 @@ def test_reference_topic_urdf_file_table_plot_output(tmp_path, capsys, arm, traj
     rc, report, _ = run_json(capsys, out, '--urdf', URDF_DIR / 'arm7.urdf', '--reference-topic',
                              '/computed_torques')
     assert rc == 0 and max(report['max_abs_error']) == 0.0
+
+
+@pytest.mark.parametrize('frame', ['link5', 'link0', 'hand'])
+def test_tip_wrench_in_another_links_frame(tmp_path, capsys, arm, traj, frame):
+    """
+    Wrenches in a non-tip link's frame are moved to the tip before J^T F is added.
+
+    The efforts are Pinocchio's, with the wrench re-expressed by Pinocchio's kinematics; a
+    model that added the wrench as if it were given in the tip frame fails by newtons.
+    """
+    w = wrenches(len(traj.t))
+    path = make_bag(tmp_path / 'arm', arm, traj, xml=ARM, wrench=w, wrench_frame=frame)
+    rc, report, err = run_json(capsys, path, '--tip-link', 'tool0')
+    assert rc == 0, err
+    assert max(report['max_abs_error']) < 1e-9
+    assert any(n.startswith('tip wrench from /tip_wrench on tool0') for n in report['notes'])
+    wrong = oracle_torques(ARM, arm, traj, w) - oracle_torques(ARM, arm, traj, w, frame)
+    assert np.max(np.abs(wrong)) > 0.1  # the frame matters: the test can fail
 
 
 def test_tree_robot_with_mimic_joints(tmp_path, capsys):
@@ -157,7 +176,7 @@ def test_missing_topic_and_wrong_joint_names(tmp_path, capsys, arm, traj):
     bad = make_bag(tmp_path / 'names', arm, traj, xml=ARM, names=names)
     rc, _, err = run_json(capsys, bad)
     assert rc == 2 and 'do not match the URDF' in err and 'joint1' in err
-    nodesc = make_bag(tmp_path / 'nodesc', arm, traj)
+    nodesc = make_bag(tmp_path / 'nodesc', arm, traj, urdf=ARM)
     rc, _, err = run_json(capsys, nodesc)
     assert rc == 2 and '/robot_description' in err and '--urdf' in err
 
@@ -241,7 +260,7 @@ def test_sparse_partial_accelerations_follow_the_node(tmp_path, capsys, arm, tra
                              held[1])
         if held is not None and stamp - held[0] <= 0.1e9:
             expected_a[k, :4] = held[1]
-    tau = arm.inverse_dynamics(traj.q, traj.v, expected_a)
+    tau = oracle_torques(ARM, arm, Trajectory(traj.t, traj.q, traj.v, expected_a))
     for k, stamp in enumerate(stamps):
         maker.joint_state('/joint_states', int(stamp) + 20, int(stamp), arm.joint_names,
                           traj.q[k], traj.v[k], tau[k])
@@ -259,12 +278,15 @@ def test_judge_sorts_answers(tmp_path, arm, traj):
     from invdyn_ros.bag.explain import judge
     w = wrenches(len(traj.t))
     path = make_bag(tmp_path / 'inputs', arm, traj, xml=ARM, wrench=w, wrench_frame='tool0')
-    tau = arm.inverse_dynamics(traj.q, traj.v, traj.a, w)
-    answers = tau.copy()
-    answers[10] = arm.inverse_dynamics(traj.q[10], traj.v[10], traj.a[9], w[10])
-    answers[20] = arm.inverse_dynamics(traj.q[20], traj.v[20], traj.a[23], w[18])
-    answers[30] = arm.inverse_dynamics(traj.q[30], traj.v[30], np.zeros(7), w[30])
-    answers[40] = arm.inverse_dynamics(traj.q[40], traj.v[40], traj.a[40], np.zeros(6))
+    answers = oracle_torques(ARM, arm, traj, w)
+
+    def at(k, a, wrench):  # Pinocchio's torque of sample k with another input
+        one = Trajectory(traj.t[k:k + 1], traj.q[k:k + 1], traj.v[k:k + 1], a[None])
+        return oracle_torques(ARM, arm, one, wrench[None])[0]
+    answers[10] = at(10, traj.a[9], w[10])
+    answers[20] = at(20, traj.a[23], w[18])
+    answers[30] = at(30, np.zeros(7), w[30])
+    answers[40] = at(40, traj.a[40], np.zeros(6))
     answers[50] *= 1.001
     maker = BagMaker(tmp_path / 'answers')
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)

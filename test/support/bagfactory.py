@@ -130,20 +130,40 @@ class BagMaker:
         return self.path
 
 
+def oracle_torques(urdf: str, model, traj: Trajectory, wrench: Optional[np.ndarray] = None,
+                   wrench_frame: str = '') -> np.ndarray:
+    """
+    Return Pinocchio's torques (N, n) for `traj`, in `model`'s joint order (by name).
+
+    `wrench` (N, 6) = (m, f) is exerted by the model's tip link; given in `wrench_frame` (any
+    link; '' = the tip link) it is re-expressed at the tip with Pinocchio's kinematics, not ours.
+    """
+    from tools.pin_oracle import PinOracle
+    oracle = PinOracle(urdf, model.joint_names, base_link=model.base_link)
+    tip = model.tip_link
+    if wrench is not None and wrench_frame not in ('', tip):
+        wrench = oracle.wrench_at(traj.q, wrench, wrench_frame, tip)
+    return oracle.inverse_dynamics(traj.q, traj.v, traj.a, tip, wrench)
+
+
 def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
-             storage: str = 'mcap', effort: bool = True, accel: bool = True,
-             wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
+             urdf: Optional[str] = None, storage: str = 'mcap', effort: bool = True,
+             accel: bool = True, wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
              reference_topic: Optional[str] = None, names: Optional[Sequence[str]] = None,
              noise: float = 0.0, accel_type: str = 'trajectory') -> Path:
     """
-    Write a bag of `traj` for `model`: effort/reference = the model's exact torques.
+    Write a bag of `traj` for `model`: effort/reference = Pinocchio's torques for them.
 
-    Accelerations go out as invdyn_node takes them (`accel_type` 'trajectory': a one-point
-    JointTrajectory) or as a JointState with the accelerations in `position` ('joint_state').
+    The torques come from `urdf` (default `xml`, the text put on /robot_description) through
+    tools/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
+    invdyn_node takes them (`accel_type` 'trajectory': a one-point JointTrajectory) or as a
+    JointState with the accelerations in `position` ('joint_state').
     """
     maker = BagMaker(path, storage)
     names = list(names or model.joint_names)
-    tau = model.inverse_dynamics(traj.q, traj.v, traj.a, wrench)
+    if (urdf or xml) is None:
+        raise ValueError('make_bag needs the URDF text (xml or urdf) for the reference torques')
+    tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
     rng = np.random.default_rng(5)
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)
     if xml is not None:
@@ -163,3 +183,48 @@ def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
         if reference_topic:
             maker.joint_state(reference_topic, log + 1, int(stamp), names, effort=tau[k])
     return maker.close()
+
+
+def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
+                         start_ns: int = BagMaker.T0, tau: Optional[np.ndarray] = None) -> Path:
+    """
+    Write /robot_description and /joint_states (with effort) quickly: for long bench bags.
+
+    One JointState is serialised by rosbags as a template; the others are that template with
+    their stamp and numbers patched in with numpy (the layout of a fixed-name message does not
+    change), so an hour at 1 kHz takes seconds instead of minutes. Efforts are the model's
+    torques unless `tau` is given.
+    """
+    from invdyn_ros.bag import fastcdr
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = store.types
+    names = list(model.joint_names)
+    n = len(names)
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='')
+    template = bytes(store.serialize_cdr(types['sensor_msgs/msg/JointState'](
+        header=header, name=names, position=np.zeros(n), velocity=np.zeros(n),
+        effort=np.zeros(n)), 'sensor_msgs/msg/JointState'))
+    _, _, arrays = fastcdr.joint_state_layout(template)
+    tau = model.inverse_dynamics(traj.q, traj.v, traj.a) if tau is None else tau
+    stamps = start_ns + np.round(traj.t * 1e9).astype(np.int64)
+    writer = Writer2(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    desc = writer.add_connection('/robot_description', 'std_msgs/msg/String', typestore=store)
+    joints = writer.add_connection('/joint_states', 'sensor_msgs/msg/JointState', typestore=store)
+    writer.write(desc, int(stamps[0]) - 1000, bytes(store.serialize_cdr(
+        types['std_msgs/msg/String'](data=xml), 'std_msgs/msg/String')))
+    block = 50_000  # rows patched at a time, so memory stays small for any length
+    for start in range(0, len(stamps), block):
+        rows = slice(start, start + block)
+        st = stamps[rows]
+        buf = np.tile(np.frombuffer(template, dtype=np.uint8), (len(st), 1))
+        buf[:, 4:8] = (st // 10 ** 9).astype('<i4').view(np.uint8).reshape(-1, 4)
+        buf[:, 8:12] = (st % 10 ** 9).astype('<u4').view(np.uint8).reshape(-1, 4)
+        for (_, _, data, _), values in zip(arrays, (traj.q, traj.v, tau)):
+            buf[:, data:data + 8 * n] = np.ascontiguousarray(
+                values[rows], dtype='<f8').view(np.uint8).reshape(len(st), 8 * n)
+        for k in range(len(st)):
+            writer.write(joints, int(st[k]) + 200_000, buf[k].tobytes())
+    writer.close()
+    return Path(path)
