@@ -35,29 +35,34 @@ def _span(result: CheckResult) -> float:
 
 def table(result: CheckResult) -> str:
     """Return the human-readable report: a header, one line per joint, notes."""
-    stats = statistics(result)
-    duration = _span(result)
-    width = max(8, *(len(n) for n in result.joint_names))
+    return table_of(to_json(result))
+
+
+def table_of(report: dict) -> str:
+    """Return the human-readable report of a JSON report (`to_json`, or a fleet task's)."""
+    names = report['joint_names']
+    width = max(8, *(len(n) for n in names))
     lines = [
-        f'invdyn_check {result.bag}: robot {result.robot!r}, {result.samples} samples over '
-        f'{duration:.3f} s',
-        f'  accelerations: {result.acceleration_source}',
-        f'  reference:     {result.reference_source}',
+        f'invdyn_check {report["bag"]}: robot {report["robot"]!r}, {report["samples"]} samples '
+        f'over {report["duration"]:.3f} s',
+        f'  accelerations: {report["acceleration"]}',
+        f'  reference:     {report["reference"]}',
     ]
-    lines += [f'  note: {n}' for n in result.notes]
+    lines += [f'  note: {n}' for n in report['notes']]
     lines.append(f'{"joint":<{width}}  {"rms_error":>11}  {"max_abs_error":>13}  '
                  f'{"correlation":>11}  {"reference_rms":>13}')
-    for j, name in enumerate(result.joint_names):
-        corr = stats['correlation'][j]
-        corr_text = f'{corr:11.6f}' if np.isfinite(corr) else f'{"n/a":>11}'
-        lines.append(f'{name:<{width}}  {stats["rms_error"][j]:11.3e}  '
-                     f'{stats["max_abs_error"][j]:13.3e}  {corr_text}  '
-                     f'{stats["reference_rms"][j]:13.4f}')
-    lines.append(f'{"all":<{width}}  {np.sqrt(np.mean(stats["rms_error"] ** 2)):11.3e}  '
-                 f'{np.max(stats["max_abs_error"]):13.3e}  (torques in N m, forces in N)')
-    if result.problem:
+    rms, worst, ref = (np.array(report[k], dtype=float)
+                       for k in ('rms_error', 'max_abs_error', 'reference_rms'))
+    for j, name in enumerate(names):
+        corr = report['correlation'][j]
+        corr_text = f'{corr:11.6f}' if corr is not None else f'{"n/a":>11}'
+        lines.append(f'{name:<{width}}  {rms[j]:11.3e}  {worst[j]:13.3e}  {corr_text}  '
+                     f'{ref[j]:13.4f}')
+    lines.append(f'{"all":<{width}}  {np.sqrt(np.mean(rms ** 2)):11.3e}  '
+                 f'{np.max(worst):13.3e}  (torques in N m, forces in N)')
+    if report['truncated']:
         lines.append(f'  WARNING: damaged bag, only the messages before the damage: '
-                     f'{result.problem}')
+                     f'{report["truncated"]}')
     return '\n'.join(lines)
 
 
@@ -104,8 +109,8 @@ def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
         t, computed, reference = (result.shown[k] for k in ('time', 'computed', 'reference'))
     else:
         step = max(1, result.samples // max_points)
-        t, computed, reference = (x[::step] for x in (result.time, result.computed,
-                                                       result.reference))
+        arrays = (result.time, result.computed, result.reference)
+        t, computed, reference = (x[::step] for x in arrays)
     n = len(result.joint_names)
     fig, axes = plt.subplots(n, 2, figsize=(13, 1.9 * n + 1.0), sharex=True, squeeze=False)
     for j, name in enumerate(result.joint_names):

@@ -316,8 +316,8 @@ class Pass:
                               time))
         if self.output is not None:
             ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1))
-            self.output.computed(log[ok], msgs.joint_state_cdrs(stamp[ok], self.names,
-                                                                 computed[ok]))
+            cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
+            self.output.computed(log[ok], cdrs)
 
     def _partner(self, topic: str, stamp, log, exact: bool, timeout: float) -> tuple:
         """Pair joint states with the held rows of `topic`: (row indices, fresh mask)."""
@@ -330,7 +330,7 @@ class Pass:
         return np.maximum(idx, 0), fresh
 
     def _estimate(self, i0: int, i1: int) -> np.ndarray:
-        """The velocity fit at held joint states [i0, i1), from a slice holding their windows."""
+        """Fit accelerations at held joint states [i0, i1) on a slice holding their windows."""
         js = self.rows[self.plan.joint_topic]
         base = js.stamp if self.plan.by_stamp[self.plan.joint_topic] else js.log
         order = np.argsort(base, kind='stable')
@@ -396,23 +396,24 @@ class Pass:
         if counts['skipped']:
             notes.append(f'{counts["skipped"]} of {total} joint states skipped (no reference)')
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
-        fields = dict(
-            bag=str(self.reader.path), joint_names=self.names, time=None, computed=None,
-            reference=None, reference_source=ref_source, acceleration_source=accel_source,
-            robot=plan.model.robot_name, problem=self.reader.problem, notes=tuple(notes),
-            summary=self.summary, start_ns=self.reader.start_ns,
-            shown=dict(zip(('time', 'computed', 'reference'), shown)))
+        fields = {
+            'bag': str(self.reader.path), 'joint_names': self.names, 'time': None,
+            'computed': None, 'reference': None, 'reference_source': ref_source,
+            'acceleration_source': accel_source, 'robot': plan.model.robot_name,
+            'problem': self.reader.problem, 'notes': tuple(notes), 'summary': self.summary,
+            'start_ns': self.reader.start_ns,
+            'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))
         return CheckResult(**fields)
 
 
 def _samples(kept: list, model, has_wrench: bool) -> dict:
-    """The CheckResult fields of every sample, from the chunks kept."""
+    """Return the CheckResult fields of every sample, from the chunks kept."""
     (stamp, log, computed, q, v, accel, wrench, compared, reference,
      time) = (np.concatenate(x) if x[0] is not None else None for x in zip(*kept))
-    return dict(time=time[compared], computed=computed[compared],
-                reference=reference[compared], all_stamps=stamp, all_log=log,
-                all_computed=computed,
-                inputs={'model': model, 'q': q, 'v': v, 'a': accel,
-                        'wrench': wrench if has_wrench else None, 'compared': compared})
+    return {'time': time[compared], 'computed': computed[compared],
+            'reference': reference[compared], 'all_stamps': stamp, 'all_log': log,
+            'all_computed': computed,
+            'inputs': {'model': model, 'q': q, 'v': v, 'a': accel,
+                       'wrench': wrench if has_wrench else None, 'compared': compared}}

@@ -1,24 +1,42 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""invdyn_check: the command line of the offline bag check (exit 0 checked, 2 bad input)."""
+"""
+invdyn_check: the command line of the offline bag check (exit 0 checked, 2 bad input).
+
+One bag reports as before (a per-joint table, or one JSON object); several bags, a glob or a
+directory of bags give one summary table (or a JSON list), checked on --jobs local processes or
+on a Ray cluster (--ray).
+"""
 from __future__ import annotations
 
 import argparse
 from dataclasses import fields
+import json
+import os
+from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
-from invdyn_ros.bag.check import check, CheckOptions
-from invdyn_ros.errors import BagError
+from invdyn_ros.bag.check import CheckOptions
+from invdyn_ros.bag.stream import CHUNK
 from invdyn_ros.live.settings import DEFAULTS
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be at least 1, got {value}')
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the command line parser of invdyn_check."""
     p = argparse.ArgumentParser(
         prog='invdyn_check', description='Recompute inverse-dynamics torques from the joint '
-        'states in a bag (offline, batched) and compare them with a reference.')
-    p.add_argument('bag', help='rosbag2 directory (MCAP or sqlite3), .mcap file or ROS 1 .bag')
+        'states in bags (offline, in chunks) and compare them with a reference.')
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 directory (MCAP or sqlite3), .mcap file or ROS 1 .bag; a '
+                   'directory of bags or a glob (quoted) for many')
     p.add_argument('--urdf', help='URDF file (default: the bag’s /robot_description)')
     p.add_argument('--robot-description-topic', default='/robot_description')
     p.add_argument('--base-link', help='model only the subtree below this link')
@@ -46,47 +64,105 @@ def build_parser() -> argparse.ArgumentParser:
                      help='compare with the measured effort of the joint states (default)')
     ref.add_argument('--reference-topic', metavar='TOPIC',
                      help='compare with the effort of this sensor_msgs/JointState topic')
-    p.add_argument('--json', action='store_true', help='print one JSON object instead')
-    p.add_argument('--plot', metavar='FILE.png', help='write computed vs reference plots')
+    p.add_argument('--json', action='store_true',
+                   help='print JSON instead: one object for one bag, a list for many')
+    p.add_argument('--plot', metavar='FILE.png',
+                   help='write computed vs reference plots (many bags: a directory, a PNG '
+                   'per bag)')
     p.add_argument('--output', metavar='OUT_BAG',
-                   help='write the bag’s messages plus /computed_torques to a new MCAP bag')
+                   help='write the bag’s messages plus /computed_torques to a new MCAP bag '
+                   '(many bags: a directory, a bag per bag)')
+    p.add_argument('--trend', metavar='FILE.png',
+                   help='plot each joint’s RMS residual over the bags’ start times')
+    p.add_argument('--jobs', type=_positive, default=os.cpu_count() or 1, metavar='N',
+                   help='check N bags at a time on local processes (default: the CPU count, '
+                   '%(default)s)')
+    p.add_argument('--ray', metavar='ADDRESS',
+                   help='check the bags as tasks on the Ray cluster at ADDRESS (or auto); '
+                   'needs pip install "invdyn_ros[ray]"')
+    p.add_argument('--chunk', type=_positive, default=CHUNK, metavar='N',
+                   help='joint states computed at a time (memory, not results; default '
+                   '%(default)s)')
     return p
 
 
-def options(args: argparse.Namespace) -> CheckOptions:
-    """Return the check options of parsed command line ``args``."""
-    return CheckOptions(**{f.name: getattr(args, f.name) for f in fields(CheckOptions)
-                           if hasattr(args, f.name)})
+def options(args: argparse.Namespace, bag: Optional[str] = None) -> CheckOptions:
+    """Return the check options of parsed command line ``args`` (for `bag`, else the first)."""
+    values = {f.name: getattr(args, f.name) for f in fields(CheckOptions)
+              if hasattr(args, f.name)}
+    values['bag'] = bag if bag is not None else args.bags[0]
+    return CheckOptions(**values)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status."""
     args = build_parser().parse_args(argv)
-    from invdyn_ros.bag import report
-    try:
-        result = check(options(args))
-    except BagError as err:
-        print(f'invdyn_check: {err}', file=sys.stderr)
-        return 2
-    if args.json:
-        print(report.json_text(result))
-    else:
-        print(report.table(result))
-    if args.plot:
+    from invdyn_ros.bag import fleet
+    if args.ray is not None:
         try:
-            report.plot(result, args.plot)
+            import ray  # noqa: F401 - only whether it is there
+        except ImportError:
+            print(f'invdyn_check: --ray needs Ray, an optional extra: {fleet.RAY_HINT}',
+                  file=sys.stderr)
+            return 2
+    bags, single = fleet.expand(args.bags)
+    if args.plot and not single:
+        try:
+            Path(args.plot).mkdir(parents=True, exist_ok=True)
         except OSError as err:
             print(f'invdyn_check: --plot {args.plot}: {err}', file=sys.stderr)
             return 2
+    work = fleet.tasks(bags, options(args, bags[0]), args.plot, single)
+    try:
+        if args.ray is not None:
+            items = fleet.run_ray(work, args.ray)
+        else:
+            items = fleet.run_local(work, 1 if single else args.jobs)
+    except fleet.BagError as err:
+        print(f'invdyn_check: {err}', file=sys.stderr)
+        return 2
+    status = _single(items[0], args) if single else _many(items, args)
+    if args.trend:
+        from invdyn_ros.bag import fleet_report
+        try:
+            fleet_report.trend(items, args.trend)
+        except OSError as err:
+            print(f'invdyn_check: --trend {args.trend}: {err}', file=sys.stderr)
+            return 2
         if not args.json:
+            print(f'trend: {args.trend}')
+    return status
+
+
+def _single(item: dict, args) -> int:
+    """Report one bag as before: its table or one JSON object; exit 2 if it failed."""
+    from invdyn_ros.bag import report
+    if item['error']:
+        print(f'invdyn_check: {item["error"]}', file=sys.stderr)
+        return 2
+    item = {k: v for k, v in item.items() if k != 'error'}
+    print(json.dumps(item) if args.json else report.table_of(item))
+    if not args.json:
+        if args.plot:
             print(f'plot: {args.plot}')
-    if args.output and not args.json:
-        print(f'output bag: {args.output}')
-    if result.problem:
-        print(f'invdyn_check: bag {result.bag} is damaged; reported on the {result.samples} '
-              f'samples read before: {result.problem}', file=sys.stderr)
+        if args.output:
+            print(f'output bag: {args.output}')
+    if item['truncated']:
+        print(f'invdyn_check: bag {item["bag"]} is damaged; reported on the {item["samples"]} '
+              f'samples read before: {item["truncated"]}', file=sys.stderr)
         return 2
     return 0
+
+
+def _many(items: list, args) -> int:
+    """Report many bags: the summary table or a JSON list; exit 2 if any failed or is damaged."""
+    from invdyn_ros.bag import fleet_report
+    print(json.dumps(items) if args.json else fleet_report.table(items))
+    bad = [i for i in items if i['error'] or i.get('truncated')]
+    for item in bad:
+        print(f'invdyn_check: {item["error"] or "bag " + item["bag"] + " is damaged: "}'
+              f'{"" if item["error"] else item["truncated"]}', file=sys.stderr)
+    return 2 if bad else 0
 
 
 if __name__ == '__main__':
