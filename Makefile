@@ -10,7 +10,7 @@ export PYTHONUNBUFFERED := 1
 
 NUMPY1_VENV ?= .venv-numpy1
 NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
-	test/bag/test_bag_check.py
+	test/bag/test_bag_check.py test/bag/test_bag_stream.py test/bag/test_bag_fleet.py
 
 .PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
 

@@ -17,6 +17,8 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
+    # invdyn_check --ray: the per-bag tasks on a Ray cluster (tested with Ray 2.60).
+    extras_require={'ray': ['ray>=2.9']},
     zip_safe=True,
     maintainer='invdyn_ros maintainers',
     maintainer_email='maintainers@invdyn-ros.invalid',

@@ -12,6 +12,7 @@ the floor: a process that imports the same and computes one sample.
 """
 import argparse
 import json
+import os
 from pathlib import Path
 import shutil
 import subprocess
@@ -26,16 +27,17 @@ from bagfactory import BagMaker, excitation, fast_joint_state_bag  # noqa: E402,
 from invdyn_ros import RobotModel  # noqa: E402
 import ray_local  # noqa: E402
 
-RSS = ('import resource, sys\nfrom invdyn_ros.cli.check import main\nrc = main(sys.argv[1:])\n'
-       'print("maxrss_kb", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, '
-       'file=sys.stderr)\nsys.exit(rc)\n')
-FLOOR = ('import resource, sys\nfrom pathlib import Path\nimport numpy as np\n'
+# The peak is VmHWM (this process image's high-water mark). getrusage's ru_maxrss would count
+# the forked copy of the parent before exec, i.e. the bench's own size.
+PEAK = ('import sys\nprint([ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")][0]'
+        ', file=sys.stderr)\n')
+RSS = ('import sys\nfrom invdyn_ros.cli.check import main\nrc = main(sys.argv[1:])\n' + PEAK
+       + 'sys.exit(rc)\n')
+FLOOR = ('import sys\nfrom pathlib import Path\nimport numpy as np\n'
          'import invdyn_ros.bag.check, invdyn_ros.bag.report, invdyn_ros.bag.fleet\n'
          'from invdyn_ros import RobotModel\n'
          'm = RobotModel.from_urdf_string(Path(sys.argv[1]).read_text())\n'
-         'm.inverse_dynamics(np.zeros((2, 7)), np.zeros((2, 7)), np.zeros((2, 7)))\n'
-         'print("maxrss_kb", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, '
-         'file=sys.stderr)\n')
+         'm.inverse_dynamics(np.zeros((2, 7)), np.zeros((2, 7)), np.zeros((2, 7)))\n' + PEAK)
 CHECK = [sys.executable, '-m', 'invdyn_ros.cli.check']
 
 
@@ -51,7 +53,7 @@ def peak_mb(cmd) -> tuple[float, float]:
     start = time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     took = time.perf_counter() - start
-    line = [ln for ln in done.stderr.splitlines() if ln.startswith('maxrss_kb')]
+    line = [ln for ln in done.stderr.splitlines() if ln.startswith('VmHWM')]
     if not line:
         raise SystemExit(f'bench_fleet: {cmd} failed: {done.stderr[-2000:]}')
     return int(line[-1].split()[1]) / 1024, took
@@ -83,7 +85,8 @@ def main() -> None:
             make(fleet / f'night{day}', model, xml, 60.0, day)
         samples = opts.bags * 60_000
         print(f'bench_fleet: {opts.bags} bags of 60 s (7-DoF, 1 kHz, {samples} joint states), '
-              'fresh invdyn_check processes, accelerations estimated')
+              f'fresh invdyn_check processes, accelerations estimated; {os.cpu_count()} CPUs, '
+              f'load average {os.getloadavg()[0]:.1f} before')
         base = wall(CHECK + [str(fleet), '--json', '--jobs', '1'])
         print(f'  --jobs 1:             {base:7.2f} s  {base / samples * 1e6:6.1f} us/sample')
         two = wall(CHECK + [str(fleet), '--json', '--jobs', '2'])

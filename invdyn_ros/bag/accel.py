@@ -74,13 +74,18 @@ def local_fit(t: np.ndarray, v: np.ndarray, half_window: float,
         j = lo + offset
         inside = j < hi
         j = np.minimum(j, count - 1)
-        u = np.where(inside, (t[j] - t) / half_window, 0.0)
         w = inside.astype(float)
-        powers = [w, u * w, u * u * w, u ** 3 * w, u ** 4 * w]
-        for k in range(5):
-            sums[k] += powers[k]
-        for k in range(3):
-            rhs[k] += powers[k][:, None] * v[j]
+        u = np.where(inside, (t[j] - t) / half_window, 0.0)  # zero outside, like w
+        u2 = u * u
+        v_j = v[j]
+        sums[0] += w
+        sums[1] += u
+        sums[2] += u2
+        sums[3] += u2 * u
+        sums[4] += u2 * u2
+        rhs[0] += w[:, None] * v_j
+        rhs[1] += u[:, None] * v_j
+        rhs[2] += u2[:, None] * v_j
     normal = np.stack([np.stack([sums[r + c] for c in range(3)], axis=-1) for r in range(3)],
                       axis=-2)
     rhs = np.moveaxis(rhs, 0, 1)

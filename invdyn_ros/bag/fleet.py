@@ -123,6 +123,18 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> d
     return out
 
 
+def worker_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> dict:
+    """
+    Run `bag_report` as one of many workers: on one thread.
+
+    Each worker takes one core (a Ray task asks for one CPU), so the batched kernels' thread
+    pool would only fight the other workers for the cores.
+    """
+    import numba
+    numba.set_num_threads(1)
+    return bag_report(bag, options, plot)
+
+
 def per_bag_paths(bags: Sequence[str], folder: Optional[str], suffix: str) -> list:
     """
     Name a file per bag in `folder` (None: no files).
@@ -168,7 +180,7 @@ def run_local(work: Sequence[tuple], jobs: int) -> list[dict]:
     context.set_forkserver_preload(['invdyn_ros.bag.fleet'])
     with futures.ProcessPoolExecutor(max_workers=min(jobs, len(work)),
                                      mp_context=context) as pool:
-        running = [pool.submit(bag_report, *task) for task in work]
+        running = [pool.submit(worker_report, *task) for task in work]
         return [_progress(i, len(work), f.result()) for i, f in enumerate(running)]
 
 
@@ -191,7 +203,7 @@ def run_ray(work: Sequence[tuple], address: str) -> list[dict]:
         except (ConnectionError, ValueError, RuntimeError) as err:
             raise BagError(f'--ray {address}: cannot connect: {err}') from None
     try:
-        remote = ray.remote(num_cpus=1)(bag_report)
+        remote = ray.remote(num_cpus=1)(worker_report)
         refs = [remote.remote(*task) for task in work]
         return [_progress(i, len(work), ray.get(ref)) for i, ref in enumerate(refs)]
     finally:

@@ -6,7 +6,7 @@ import shutil
 import subprocess
 import sys
 
-from bagfactory import BagMaker, excitation, fast_joint_state_bag, oracle_torques, URDF_DIR
+from bagfactory import nightly_bag, URDF_DIR
 from invdyn_ros import RobotModel
 from invdyn_ros.bag import fleet
 from invdyn_ros.cli.check import main
@@ -15,7 +15,8 @@ import pytest
 import ray_local
 
 ARM = (URDF_DIR / 'arm7.urdf').read_text()
-DAY = 86400 * 10 ** 9
+FRICTION = 0.5
+"""[N m s/rad] more viscous friction on joint2 each night: the drift the trend must show."""
 
 
 @pytest.fixture(scope='module')
@@ -25,11 +26,8 @@ def arm():
 
 
 def night(path: Path, arm, day: int) -> Path:
-    """Write one 2 s, 500 Hz bag (Pinocchio efforts) starting `day` days after T0."""
-    traj = excitation(7, duration=2.0, rate=500.0, jitter=0.2, amplitude=0.2 + 0.05 * day,
-                      seed=day)
-    return fast_joint_state_bag(path, arm, traj, xml=ARM, start_ns=BagMaker.T0 + day * DAY,
-                                tau=oracle_torques(ARM, arm, traj))
+    """Write night `day`: 2 s at 500 Hz, Pinocchio efforts plus joint2's growing friction."""
+    return nightly_bag(path, arm, ARM, day, friction=FRICTION)
 
 
 @pytest.fixture(scope='module')
@@ -107,7 +105,11 @@ def test_many_bags_one_corrupt(logs, capsys):
         assert rc1 == 0
         assert {**alone, 'error': None} == item  # the single-bag object plus `error`
         assert item['samples'] == 1000
-        assert max(item['max_abs_error']) < 0.05 * max(item['reference_rms'])
+    # Only joint2's residual grows night by night (the friction); the others stay small.
+    rms = np.array([i['rms_error'] for i in good])
+    assert np.all(np.diff(rms[:, 1]) > 0) and rms[-1, 1] > 10 * rms[0, 1]
+    ref = np.array([i['reference_rms'] for i in good])
+    assert np.all(np.delete(rms / ref, 1, axis=1) < 0.01)
     rc, _, _ = run_json(capsys, logs, '--jobs', '1')
     assert rc == 2
     assert main([str(logs)]) == 2

@@ -28,13 +28,20 @@ class Trajectory:
 
 
 def excitation(n: int, duration: float = 2.0, rate: float = 500.0, seed: int = 0,
-               jitter: float = 0.0, amplitude: float = 0.4) -> Trajectory:
-    """Two sines per joint; `jitter` is the spread of the stamps (fraction of the period)."""
+               jitter: float = 0.0, amplitude: float = 0.4,
+               times: Optional[np.ndarray] = None) -> Trajectory:
+    """
+    Two sines per joint; `jitter` is the spread of the stamps (fraction of the period).
+
+    `times` [s]: sample the motion of `seed` at these instead.
+    """
     rng = np.random.default_rng(seed)
     count = int(round(duration * rate))
     dt = 1.0 / rate
     t = np.arange(count) * dt + jitter * dt * (rng.random(count) - 0.5)
     t[0] = 0.0
+    if times is not None:
+        t = np.asarray(times, dtype=float)
     amp = amplitude * (0.5 + rng.random((2, n)))
     w = 2 * np.pi * np.array([[0.4], [1.1]]) * (0.8 + 0.4 * rng.random((2, n)))
     ph = 2 * np.pi * rng.random((2, n))
@@ -228,3 +235,24 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
             writer.write(joints, int(st[k]) + 200_000, buf[k].tobytes())
     writer.close()
     return Path(path)
+
+
+def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0,
+                rate: float = 500.0, friction: float = 0.0) -> Path:
+    """
+    Write one night of a robot's log: `seconds` of joint states with effort at `rate` [Hz].
+
+    It starts `night` days after BagMaker.T0 and runs the same test motion every night (only the
+    stamps' jitter differs). The efforts are Pinocchio's torques plus a viscous friction on the
+    second joint that grows by `friction` [N m s/rad] a night: what a model-health check over a
+    fleet's logs should see drift.
+    """
+    count = int(round(seconds * rate))
+    times = (np.arange(count) + 0.2 * (np.random.default_rng(night).random(count) - 0.5)) / rate
+    times[0] = 0.0
+    traj = excitation(len(model.joint_names), duration=seconds, rate=rate, amplitude=0.3,
+                      times=times)
+    tau = oracle_torques(xml, model, traj)
+    tau[:, 1] += friction * night * traj.v[:, 1]
+    return fast_joint_state_bag(path, model, traj, xml=xml, tau=tau,
+                                start_ns=BagMaker.T0 + night * 86400 * 10 ** 9)
