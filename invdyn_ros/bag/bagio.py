@@ -69,7 +69,9 @@ class BagReader:
         self.problem: Optional[str] = None
         self.kind = ''
         self._any: Optional[AnyReader] = None
-        self._stream: list[tuple[str, int, bytes]] = []
+        self._stream: Optional[list[tuple[str, int, bytes]]] = None
+        self._files: Sequence[Path] = ()
+        self._span = (0, 0)  # log times [ns] of the first and last message read record by record
         self._converters: dict[str, Callable] = {}
         if not self.path.exists():
             raise BagError(f'bag {self.path}: no such file or directory')
@@ -123,7 +125,13 @@ class BagReader:
         self.typestore = reader.typestore
 
     def _open_stream(self, files: Sequence[Path], reason: str) -> None:
-        """Read MCAP records one after the other: the way to read a file without its index."""
+        """
+        Read MCAP records one after the other: the way to read a file without its index.
+
+        This pass keeps only the schemas, channels and counts; `messages` reads the files again
+        as it goes, so memory does not grow with the bag. Files whose messages are not in log
+        time order (not how rosbag2 writes) are held and sorted instead.
+        """
         self.kind = 'mcap'
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
@@ -131,6 +139,7 @@ class BagReader:
         counts: dict[str, int] = {}
         typs: dict = {}
         problems = []
+        first, last, ordered = None, None, True
         for file in files:
             try:
                 with file.open('rb') as stream:
@@ -144,14 +153,20 @@ class BagReader:
                         elif isinstance(record, Message) and record.channel_id in channels:
                             topic = channels[record.channel_id].topic
                             counts[topic] = counts.get(topic, 0) + 1
-                            self._stream.append((topic, record.log_time, record.data))
+                            ordered = ordered and (last is None or record.log_time >= last)
+                            first = record.log_time if first is None else first
+                            last = record.log_time
             except Exception as err:  # noqa: B902 - a damaged file fails in many ways
-                problems.append(f'{file.name}: stopped after {len(self._stream)} messages '
+                problems.append(f'{file.name}: stopped after {sum(counts.values())} messages '
                                 f'({type(err).__name__}: {err or "end of file"})')
         if not channels:
             raise BagError(f'bag {self.path}: no readable MCAP channel ({reason}; '
                            + '; '.join(problems) + ')')
-        self._stream.sort(key=lambda item: item[1])
+        self._files, self._channels = files, channels
+        if not ordered:
+            self._stream = sorted(self._records(), key=lambda item: item[1])
+        self._span = (min(t for _, t, _ in self._stream), max(t for _, t, _ in self._stream)) \
+            if self._stream else (first or 0, last or 0)
         if typs:
             store = get_typestore(Stores.EMPTY)
             store.register({**self.typestore.fielddefs, **typs})
@@ -165,20 +180,32 @@ class BagReader:
         if problems:
             self.problem = f'{reason}; ' + '; '.join(problems)
 
+    def _records(self) -> Iterator[tuple[str, int, bytes]]:
+        """Yield the readable messages of the unindexed files, in file order, to the damage."""
+        for file in self._files:
+            try:
+                with file.open('rb') as stream:
+                    for record in StreamReader(stream, record_size_limit=1 << 30).records:
+                        if isinstance(record, Message) and record.channel_id in self._channels:
+                            yield (self._channels[record.channel_id].topic, record.log_time,
+                                   record.data)
+            except Exception:  # noqa: B902 - recorded in `problem` when the bag was opened
+                continue
+
     # -- reading -------------------------------------------------------------------------------
     @property
     def start_ns(self) -> int:
         """Log time of the first message [ns]; 0 for an empty bag."""
         if self._any is not None:
             return self._any.start_time if self._any.message_count else 0
-        return self._stream[0][1] if self._stream else 0
+        return self._span[0]
 
     @property
     def end_ns(self) -> int:
         """Log time of the last message [ns]; 0 for an empty bag."""
         if self._any is not None:
             return self._any.end_time if self._any.message_count else 0
-        return self._stream[-1][1] if self._stream else 0
+        return self._span[1]
 
     @property
     def message_count(self) -> int:
@@ -194,7 +221,8 @@ class BagReader:
         """
         wanted = None if topics is None else set(topics)
         if self._any is None:
-            for topic, stamp, raw in self._stream:
+            for topic, stamp, raw in (self._stream if self._stream is not None
+                                      else self._records()):
                 if (wanted is None or topic in wanted) and (start_ns is None or stamp >= start_ns):
                     yield topic, stamp, raw
             return

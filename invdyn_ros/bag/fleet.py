@@ -113,14 +113,17 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> d
             except OSError as err:
                 raise BagError(f'--plot {plot}: {err}') from None
     except BagError as err:
-        return {'bag': bag, 'start_time': None, 'error': str(err)}
+        error = str(err)
     except Exception as err:  # noqa: B902 - one bad bag must not stop a night's run
-        return {'bag': bag, 'start_time': None,
-                'error': f'unexpected {type(err).__name__}: {err}'}
-    out = report.to_json(result)
-    out['start_time'] = start_time(result.start_ns)
-    out['error'] = None
-    return out
+        error = f'unexpected {type(err).__name__}: {err}'
+    else:
+        out = report.to_json(result)
+        out['start_time'] = start_time(result.start_ns)
+        out['error'] = None
+        return out
+    # Messages name the bag already, but an --output or --plot path or a crash may not.
+    return {'bag': bag, 'start_time': None,
+            'error': error if str(Path(bag)) in error else f'bag {bag}: {error}'}
 
 
 def worker_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> dict:

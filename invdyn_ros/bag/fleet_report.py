@@ -68,7 +68,7 @@ def table(items: Sequence[dict]) -> str:
                  + ''.join(f'  {_num(total["rms_error"][n]):>{col}}' for n in names))
     for item in items:
         if item['error']:
-            lines.append(f'FAILED {item["bag"]}: {item["error"]}')
+            lines.append(f'FAILED {item["error"]}')
         elif item.get('truncated'):
             lines.append(f'DAMAGED {item["bag"]}: reported on the samples before the damage: '
                          f'{item["truncated"]}')
@@ -103,7 +103,10 @@ def trend(items: Sequence[dict], path: str) -> int:
         ax.plot(when, [np.nan if r is None else r for r in rms], 'o-', color='tab:red',
                 lw=1.0, ms=3)
         ax.set_ylabel(name, fontsize=8)
-        ax.ticklabel_format(axis='y', style='sci', scilimits=(-3, 3))
+        # From zero and without an offset: a joint that did not drift looks flat.
+        ax.set_ylim(bottom=0.0, top=max([r for r in rms if r is not None] + [0.0]) * 1.15
+                    or 1.0)
+        ax.ticklabel_format(axis='y', style='sci', scilimits=(-3, 3), useOffset=False)
         ax.grid(True, color='0.9')
     axes[-1, 0].set_xlabel('bag start time (UTC)')
     fig.autofmt_xdate()

@@ -128,7 +128,7 @@ def test_many_bags_one_corrupt(logs, capsys):
     rms = np.array([i['rms_error'] for i in good])
     np.testing.assert_allclose([float(x) for x in total[5:]],
                                np.sqrt((n[:, None] * rms ** 2).sum(0) / n.sum()), rtol=1e-3)
-    assert any(line.startswith(f'FAILED {items[2]["bag"]}: ') for line in table)
+    assert any(line.startswith(f'FAILED bag {items[2]["bag"]}: ') for line in table)
 
 
 def test_per_bag_plots_outputs_and_trend(logs, tmp_path, capsys):
