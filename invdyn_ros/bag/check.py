@@ -2,9 +2,11 @@
 """
 invdyn_check: recompute joint torques from a bag's joint states and compare with a reference.
 
-Offline and without ROS: reads the bag with rosbags and never imports rclpy. Exit status 0 for a
-finished check, 2 for bad input (missing, corrupt or cut-short bag, missing topic, joint names
-that do not match the URDF); a cut-short bag is still reported on, then exits 2.
+Offline and without ROS: reads the bag with rosbags and never imports rclpy. This module checks
+the bag's topics against the options, finds the robot description and the tip link, and runs
+the chunked pass of `stream` (bounded memory for any bag length). Bad input (missing, corrupt
+bag, missing topic, joint names that do not match the URDF) raises BagError; a cut-short bag is
+reported on, with `problem` saying where it stopped.
 """
 from __future__ import annotations
 
@@ -110,13 +112,14 @@ def check(args: CheckOptions) -> CheckResult:
                 output = OutputBag(reader, args.output, args.computed_topic)
             try:
                 result = Pass(reader, plan, output).run()
-            except Restart:
-                output and output.abort()
-                continue
-            except BaseException:
-                output and output.abort()
+            except BaseException as err:
+                if output is not None:
+                    output.abort()
+                if isinstance(err, Restart):
+                    continue
                 raise
-            output and output.close()
+            if output is not None:
+                output.close()
             return result
 
 

@@ -153,7 +153,10 @@ class Pass:
         pending = self.pending
         joints = pending[plan.joint_topic]
         queue = self.output.queue.append if self.output is not None else None
-        log = 0
+        log = since = 0
+        # Every chunk of joint states, and every few chunks' worth of messages: a bag whose
+        # joint states stop while other topics go on is still read in bounded memory.
+        every = 4 * self.chunk
         # Tens of thousands of new tuples per chunk would trigger the cyclic garbage collector
         # over and over for nothing (they hold no cycles).
         gc_was_enabled = gc.isenabled()
@@ -163,10 +166,14 @@ class Pass:
                 if queue is not None:
                     queue((topic, log, raw))
                 bucket = pending.get(topic)
+                since += 1
                 if bucket is not None:
                     bucket.append((log, raw))
                     if bucket is joints and len(joints) >= self.chunk:
-                        self._advance(log, final=False)
+                        since = every
+                if since >= every:
+                    self._advance(log, final=False)
+                    since = 0
             self._advance(log, final=True)
         finally:
             if gc_was_enabled:
@@ -242,8 +249,9 @@ class Pass:
         while self.next_row < js.end:
             a = self.next_row
             b = min(a + self.chunk, js.end)
-            if not final and (b - a < self.chunk or js.end < b + margin
-                              or last_log < js.log[b - 1 - js.first] + self.context_ns):
+            # Ready once the context after it has been read: later messages are logged later.
+            # (A short chunk: the joint states paused for longer than the context.)
+            if not final and last_log <= js.log[b - 1 - js.first] + self.context_ns:
                 break
             self._chunk(a, b)
             self.next_row = b

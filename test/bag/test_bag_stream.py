@@ -28,7 +28,7 @@ def arm():
     return RobotModel.from_urdf_string(ARM, tip_link='tool0')
 
 
-def rough_bag(path, arm, duration=4.0, zero_stamps_after=None, seed=3):
+def rough_bag(path, arm, duration=4.0, zero_stamps_after=None, seed=3, states_until=None):
     """
     Write a bag with jitter, gaps and missing partners on every topic; return its path.
 
@@ -37,7 +37,8 @@ def rough_bag(path, arm, duration=4.0, zero_stamps_after=None, seed=3):
     accelerations for 90 % of them (5 % with a stamp of no joint state), none for 0.2 s; tip
     wrenches with every fifth, in '', link5 and tool0 frames, none for 0.4 s; reference
     efforts for 95 %.
-    `zero_stamps_after` [s]: joint states after it carry no header stamp.
+    `zero_stamps_after` [s]: joint states after it carry no header stamp. `states_until` [s]:
+    no joint states (and references) after it; the other topics go on.
     """
     rng = np.random.default_rng(seed)
     traj = excitation(7, duration=duration, rate=500.0, jitter=0.3, amplitude=0.3, seed=seed)
@@ -53,15 +54,17 @@ def rough_bag(path, arm, duration=4.0, zero_stamps_after=None, seed=3):
         stamp = int(stamps[k])
         log = stamp + 200_000 + int(rng.integers(0, 3_000_000))
         header = 0 if zero_stamps_after is not None and traj.t[k] > zero_stamps_after else stamp
-        maker.joint_state('/joint_states', log, header, arm.joint_names, traj.q[k], traj.v[k],
-                          tau[k])
+        states = states_until is None or traj.t[k] <= states_until
+        if states:
+            maker.joint_state('/joint_states', log, header, arm.joint_names, traj.q[k],
+                              traj.v[k], tau[k])
         if rng.random() < 0.9 and not 3.2 < traj.t[k] < 3.4:
             off = 1 if rng.random() < 0.05 else 0
             maker.trajectory('/desired_accelerations', log + int(rng.integers(-2, 3) * 10 ** 5),
                              stamp + off, arm.joint_names, traj.a[k])
         if k % 5 == 0 and not 2.5 < traj.t[k] < 2.9:
             maker.wrench('/tip_wrench', log - 1000, stamp, frames[(k // 5) % 3], w[k])
-        if rng.random() < 0.95:
+        if rng.random() < 0.95 and states:
             maker.joint_state('/reference_torques', log + 500, stamp, arm.joint_names,
                               effort=tau[k])
     return maker.close()
@@ -178,24 +181,38 @@ def test_output_bag_is_the_same_for_any_chunk(arm, rough, tmp_path):
     assert sum(t == '/computed_torques' for t, _, _ in whole) == count
 
 
-def test_held_rows_do_not_grow_with_the_bag(arm, tmp_path):
-    """What a pass holds depends on the chunk and context, not on the bag's length."""
+@pytest.mark.parametrize('stop', [None, 2.0], ids=['states-throughout', 'states-stop'])
+def test_held_rows_do_not_grow_with_the_bag(arm, tmp_path, stop):
+    """
+    What a pass holds depends on the chunk and context, not on the bag's length.
+
+    Also when the joint states stop part-way and the other topics go on (`stop` [s]): the
+    messages waiting for the output bag and the partners stay bounded too.
+    """
+    from invdyn_ros.bag.report import OutputBag
     peaks = {}
     for seconds in (4.0, 12.0):
-        path = rough_bag(tmp_path / f'b{seconds:g}', arm, duration=seconds)
-        peak = [0]
+        path = rough_bag(tmp_path / f'b{seconds:g}', arm, duration=seconds, states_until=stop)
+        peak = [0, 0]
 
         class Watching(stream.Pass):
 
             def _advance(self, last_log, final):
                 peak[0] = max(peak[0], *(len(r.log) for r in self.rows.values()),
                               *(len(p) for p in self.pending.values()))
+                peak[1] = max(peak[1], len(self.output.queue))
                 super()._advance(last_log, final)
         with BagReader(path) as reader:
             import invdyn_ros.bag.check as check_module
             opts = CheckOptions(str(path), tip_link='tool0', chunk=100, context=0.2)
-            Watching(reader, check_module._plan(opts, reader)).run()
-        peaks[seconds] = peak[0]
-    # 100 pending + 100 computing + 0.2 s before and after at 500 Hz, whatever the length.
-    assert peaks[12.0] == pytest.approx(peaks[4.0], abs=30), peaks
-    assert peaks[12.0] < 100 + 100 + 2 * 0.2 * 500 + 50, peaks
+            output = OutputBag(reader, str(tmp_path / f'out{seconds:g}'))
+            result = Watching(reader, check_module._plan(opts, reader), output).run()
+            output.close()
+        assert result.samples > 0.7 * (stop or seconds) * 500
+        peaks[seconds] = peak
+    # 100 pending + 100 computing + 0.2 s before and after at 500 Hz, whatever the length;
+    # the output waits for at most 4 chunks' worth of messages plus the context.
+    assert peaks[12.0][0] == pytest.approx(peaks[4.0][0], abs=30), peaks
+    assert peaks[12.0][0] < 100 + 100 + 2 * 0.2 * 500 + 50, peaks
+    assert peaks[12.0][1] == pytest.approx(peaks[4.0][1], rel=0.2), peaks
+    assert peaks[12.0][1] < 4 * 100 * 4 + 0.2 * 500 * 4 * 2, peaks
