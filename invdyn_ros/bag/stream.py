@@ -2,13 +2,13 @@
 """
 The chunked pass of invdyn_check: read, pair, estimate, compute and summarise in bounded memory.
 
-Joint states are taken in chunks of `Plan.chunk` messages (bag order). A chunk is computed once
-the messages logged up to CONTEXT_S seconds after its last joint state have been read, and the
-messages logged CONTEXT_S seconds before its first one are still held: its accelerations
+Joint states are taken in chunks of `CheckOptions.chunk` messages (bag order). A chunk is
+computed once the messages logged up to `context` (CONTEXT_S) seconds after its last joint state
+have been read, and those logged as long before its first one are still held: its accelerations
 (topic partners, or the velocity fit's windows), tip wrenches and references are paired from
-that context exactly as from the whole bag, so every per-sample number is bit for bit the
-whole-bag one (the statistics differ by round-off in their sums). What is held is the chunk and
-its context, whatever the bag's length.
+that context exactly as from the whole bag, so every sample's inputs are bit for bit the
+whole-bag ones (its torque and the statistics differ by round-off: the batched kernel and the
+sums round by batch). What is held is the chunk and its context, whatever the bag's length.
 
 Two facts about the whole bag decide how the samples are paired: whether a topic's header
 stamps are all set (else receive times are used), and the tip link. The tip link is found
