@@ -10,7 +10,8 @@ export PYTHONUNBUFFERED := 1
 
 NUMPY1_VENV ?= .venv-numpy1
 NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
-	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py
+	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
+	test/bag/test_bag_fleet.py
 
 .PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
 
@@ -48,6 +49,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_core.py
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_check.py
+	$(PY) bench/bench_fleet.py
 
 bags: $(STAMP)
 	$(PY) -m tools.make_bags

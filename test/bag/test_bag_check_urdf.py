@@ -16,6 +16,9 @@ VENDOR = ARM.replace(LINK5, 'ixx="0.035549" ixy="0" ixz="0" iyy="0.029474" iyz="
                      'izz="-0.008627"').replace(
     '<joint name="flange_joint" type="fixed">',
     '<joint name="flange_joint" type="fixed"><mimic joint="joint7"/>')
+# What the fix-ups make of it (the negative moment to zero, the mimic tag dropped): the URDF the
+# reference torques are computed from, by Pinocchio.
+FIXED = ARM.replace(LINK5, 'ixx="0.035549" ixy="0" ixz="0" iyy="0.029474" iyz="0" izz="0"')
 
 
 @pytest.fixture(scope='module')
@@ -28,9 +31,10 @@ def vendor():
 
 @pytest.fixture(scope='module')
 def bag(tmp_path_factory, vendor):
-    """Return a bag recorded with VENDOR as its robot description and efforts from `vendor`."""
+    """Return a bag recorded with VENDOR as its robot description, efforts from FIXED."""
     traj = excitation(7, duration=1.0, rate=200.0, amplitude=0.3)
-    return make_bag(tmp_path_factory.mktemp('vendor') / 'bag', vendor, traj, xml=VENDOR)
+    return make_bag(tmp_path_factory.mktemp('vendor') / 'bag', vendor, traj, xml=VENDOR,
+                    urdf=FIXED)
 
 
 def test_default_refuses_the_impossible_inertia(bag, capsys):

@@ -28,13 +28,20 @@ class Trajectory:
 
 
 def excitation(n: int, duration: float = 2.0, rate: float = 500.0, seed: int = 0,
-               jitter: float = 0.0, amplitude: float = 0.4) -> Trajectory:
-    """Two sines per joint; `jitter` is the spread of the stamps (fraction of the period)."""
+               jitter: float = 0.0, amplitude: float = 0.4,
+               times: Optional[np.ndarray] = None) -> Trajectory:
+    """
+    Two sines per joint; `jitter` is the spread of the stamps (fraction of the period).
+
+    `times` [s]: sample the motion of `seed` at these instead.
+    """
     rng = np.random.default_rng(seed)
     count = int(round(duration * rate))
     dt = 1.0 / rate
     t = np.arange(count) * dt + jitter * dt * (rng.random(count) - 0.5)
     t[0] = 0.0
+    if times is not None:
+        t = np.asarray(times, dtype=float)
     amp = amplitude * (0.5 + rng.random((2, n)))
     w = 2 * np.pi * np.array([[0.4], [1.1]]) * (0.8 + 0.4 * rng.random((2, n)))
     ph = 2 * np.pi * rng.random((2, n))
@@ -130,20 +137,40 @@ class BagMaker:
         return self.path
 
 
+def oracle_torques(urdf: str, model, traj: Trajectory, wrench: Optional[np.ndarray] = None,
+                   wrench_frame: str = '') -> np.ndarray:
+    """
+    Return Pinocchio's torques (N, n) for `traj`, in `model`'s joint order (by name).
+
+    `wrench` (N, 6) = (m, f) is exerted by the model's tip link; given in `wrench_frame` (any
+    link; '' = the tip link) it is re-expressed at the tip with Pinocchio's kinematics, not ours.
+    """
+    from tools.pin_oracle import PinOracle
+    oracle = PinOracle(urdf, model.joint_names, base_link=model.base_link)
+    tip = model.tip_link
+    if wrench is not None and wrench_frame not in ('', tip):
+        wrench = oracle.wrench_at(traj.q, wrench, wrench_frame, tip)
+    return oracle.inverse_dynamics(traj.q, traj.v, traj.a, tip, wrench)
+
+
 def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
-             storage: str = 'mcap', effort: bool = True, accel: bool = True,
-             wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
+             urdf: Optional[str] = None, storage: str = 'mcap', effort: bool = True,
+             accel: bool = True, wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
              reference_topic: Optional[str] = None, names: Optional[Sequence[str]] = None,
              noise: float = 0.0, accel_type: str = 'trajectory') -> Path:
     """
-    Write a bag of `traj` for `model`: effort/reference = the model's exact torques.
+    Write a bag of `traj` for `model`: effort/reference = Pinocchio's torques for them.
 
-    Accelerations go out as invdyn_node takes them (`accel_type` 'trajectory': a one-point
-    JointTrajectory) or as a JointState with the accelerations in `position` ('joint_state').
+    The torques come from `urdf` (default `xml`, the text put on /robot_description) through
+    tools/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
+    invdyn_node takes them (`accel_type` 'trajectory': a one-point JointTrajectory) or as a
+    JointState with the accelerations in `position` ('joint_state').
     """
     maker = BagMaker(path, storage)
     names = list(names or model.joint_names)
-    tau = model.inverse_dynamics(traj.q, traj.v, traj.a, wrench)
+    if (urdf or xml) is None:
+        raise ValueError('make_bag needs the URDF text (xml or urdf) for the reference torques')
+    tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
     rng = np.random.default_rng(5)
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)
     if xml is not None:
@@ -163,3 +190,69 @@ def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
         if reference_topic:
             maker.joint_state(reference_topic, log + 1, int(stamp), names, effort=tau[k])
     return maker.close()
+
+
+def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
+                         start_ns: int = BagMaker.T0, tau: Optional[np.ndarray] = None) -> Path:
+    """
+    Write /robot_description and /joint_states (with effort) quickly: for long bench bags.
+
+    One JointState is serialised by rosbags as a template; the others are that template with
+    their stamp and numbers patched in with numpy (the layout of a fixed-name message does not
+    change), so an hour at 1 kHz takes seconds instead of minutes. Efforts are the model's
+    torques unless `tau` is given.
+    """
+    from invdyn_ros.bag import fastcdr
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = store.types
+    names = list(model.joint_names)
+    n = len(names)
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='')
+    template = bytes(store.serialize_cdr(types['sensor_msgs/msg/JointState'](
+        header=header, name=names, position=np.zeros(n), velocity=np.zeros(n),
+        effort=np.zeros(n)), 'sensor_msgs/msg/JointState'))
+    _, _, arrays = fastcdr.joint_state_layout(template)
+    tau = model.inverse_dynamics(traj.q, traj.v, traj.a) if tau is None else tau
+    stamps = start_ns + np.round(traj.t * 1e9).astype(np.int64)
+    writer = Writer2(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    desc = writer.add_connection('/robot_description', 'std_msgs/msg/String', typestore=store)
+    joints = writer.add_connection('/joint_states', 'sensor_msgs/msg/JointState', typestore=store)
+    writer.write(desc, int(stamps[0]) - 1000, bytes(store.serialize_cdr(
+        types['std_msgs/msg/String'](data=xml), 'std_msgs/msg/String')))
+    block = 50_000  # rows patched at a time, so memory stays small for any length
+    for start in range(0, len(stamps), block):
+        rows = slice(start, start + block)
+        st = stamps[rows]
+        buf = np.tile(np.frombuffer(template, dtype=np.uint8), (len(st), 1))
+        buf[:, 4:8] = (st // 10 ** 9).astype('<i4').view(np.uint8).reshape(-1, 4)
+        buf[:, 8:12] = (st % 10 ** 9).astype('<u4').view(np.uint8).reshape(-1, 4)
+        for (_, _, data, _), values in zip(arrays, (traj.q, traj.v, tau)):
+            buf[:, data:data + 8 * n] = np.ascontiguousarray(
+                values[rows], dtype='<f8').view(np.uint8).reshape(len(st), 8 * n)
+        for k in range(len(st)):
+            writer.write(joints, int(st[k]) + 200_000, buf[k].tobytes())
+    writer.close()
+    return Path(path)
+
+
+def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0,
+                rate: float = 500.0, friction: float = 0.0) -> Path:
+    """
+    Write one night of a robot's log: `seconds` of joint states with effort at `rate` [Hz].
+
+    It starts `night` days after BagMaker.T0 and runs the same test motion every night (only the
+    stamps' jitter differs). The efforts are Pinocchio's torques plus a viscous friction on the
+    second joint that grows by `friction` [N m s/rad] a night: what a model-health check over a
+    fleet's logs should see drift.
+    """
+    count = int(round(seconds * rate))
+    times = (np.arange(count) + 0.2 * (np.random.default_rng(night).random(count) - 0.5)) / rate
+    times[0] = 0.0
+    traj = excitation(len(model.joint_names), duration=seconds, rate=rate, amplitude=0.3,
+                      times=times)
+    tau = oracle_torques(xml, model, traj)
+    tau[:, 1] += friction * night * traj.v[:, 1]
+    return fast_joint_state_bag(path, model, traj, xml=xml, tau=tau,
+                                start_ns=BagMaker.T0 + night * 86400 * 10 ** 9)
