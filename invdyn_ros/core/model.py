@@ -12,6 +12,7 @@ from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform
 from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels import regressor as reg
 from invdyn_ros.core.spatial import inv_T
 from invdyn_ros.errors import DynamicsError, InertiaError, StateError
 import numpy as np
@@ -119,6 +120,7 @@ class RobotModel:
         self._ctx = dyn.pack_context(self._gravity, self._tip_body, self._T_tip_body)
         self._ctx_gravity = dyn.pack_context(self._gravity, -1, _IDENTITY4)
         self._ctx_inertial = dyn.pack_context(np.zeros(3), -1, _IDENTITY4)
+        self._regressor_pack = None  # packed on the first regressor() call
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -379,6 +381,41 @@ class RobotModel:
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
         except (ValueError, ArithmeticError) as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
+
+    def regressor(self, q, v, a) -> np.ndarray:
+        """
+        Return the joint-torque regressor Y(q, v, a): τ = Y π, (n, 10 nb) or (N, n, 10 nb).
+
+        π = :meth:`inertial_parameters` stacks per body (``body_joints`` order) (m [kg],
+        m c [kg m] (3), I_xx I_xy I_yy I_xz I_yz I_zz [kg m²]) with c the CoM and I the rotational
+        inertia about the body frame's origin (the body joint's child link frame), I = I_com +
+        m [c]ᵀ[c] (Pinocchio's order). Gravity is included; tip wrench, friction, armature not.
+        """
+        q = self._state(q, 'q')
+        batch = 0 if q.ndim == 1 else q.shape[0]
+        v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
+        if self._regressor_pack is None:
+            self._regressor_pack = (reg.pack(self.bodies), reg.base_acceleration(self._gravity))
+        rb, acc0 = self._regressor_pack
+        try:
+            if batch:
+                with _BATCH_LOCK:
+                    return reg.regressor_many(rb, acc0, q, v, a)
+            return reg.regressor_one(rb, acc0, q, v, a, len(self._joint_names))
+        except ValueError as err:
+            self._fail(err, 'regressor', q=q, v=v, a=a)
+
+    def inertial_parameters(self) -> np.ndarray:
+        """Return π (10 nb,): each body's (m, m c, I about its origin), as :meth:`regressor`."""
+        G = self._G
+        return np.column_stack([G[:, 3, 3], G[:, 2, 4], G[:, 0, 5], G[:, 1, 3], G[:, 0, 0],
+                                G[:, 0, 1], G[:, 1, 1], G[:, 0, 2], G[:, 1, 2],
+                                G[:, 2, 2]]).reshape(-1)
+
+    def link_frame(self, link: str) -> Tuple[int, np.ndarray]:
+        """Return (body index, T_body_link (4x4)) of a link: −1 for links fixed to the base."""
+        body, T = self._frame(link)
+        return body, np.array(T)
 
     def warm_up(self) -> None:
         """Compile (or load from the disk cache) every kernel now rather than on first use."""
