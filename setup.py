@@ -30,6 +30,8 @@ setup(
             'invdyn_check = invdyn_ros.cli.check:main',
             'invdyn_play = invdyn_ros.cli.play:main',
             'invdyn_record = invdyn_ros.cli.record:main',
+            'invdyn_identify = invdyn_ros.cli.identify:main',
+            'invdyn_excite = invdyn_ros.cli.excite:main',
         ],
     },
 )

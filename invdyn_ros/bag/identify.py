@@ -1,0 +1,400 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_identify: friction, armature, inertial or payload parameters from bags with measured effort.
+
+The procedure (README, "Identification"): τ_measured = known + A x + noise, linear in the
+unknowns x (:mod:`invdyn_ros.bag.identify_design`); rows weighted by 1/σ_j per joint (σ_j from
+the start model's residual, then from a first fit); the Coulomb velocity_scale of each joint by a
+1-D search over a log grid, refined by golden section; then the regularised, physically
+consistent fit of :mod:`invdyn_ros.core.identification` with its γ chosen by 5-fold
+cross-validation on contiguous blocks. Never imports rclpy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
+from invdyn_ros.bag.identify_checks import excitation_report, structural_base
+from invdyn_ros.bag.identify_data import hold_out, read_samples, Samples, window
+from invdyn_ros.bag.identify_design import Design
+from invdyn_ros.bag.urdf_info import joint_limits
+from invdyn_ros.core import identification as ident
+from invdyn_ros.core import inertial_params as ip
+from invdyn_ros.errors import BagError, InvdynError
+import numpy as np
+
+TERMS = ('friction', 'armature', 'inertial', 'payload')
+DEFAULT_TERMS = ('friction', 'inertial')
+COND_LIMIT = 1000.0
+"""Largest condition number of the column-normalised base regressor taken as well excited."""
+MOVING_SPEED = (0.05, 0.01)
+"""Speed [rad/s, m/s] above which a revolute (prismatic) joint counts as moving."""
+MOVING_SHARE = 0.05
+"""Share of the fit samples a joint must move in EACH direction for its friction to be fitted."""
+LEFT_AT_PRIOR = 0.05
+"""Data share (resolution) below which every parameter of a link counts as left at the prior."""
+FOLDS = 5
+SCALE_GRID = np.geomspace(1e-4, 1.0, 17)
+"""Candidate Coulomb velocity scales [rad/s | m/s]."""
+SEARCH_GAMMA = 100.0
+
+
+@dataclass(frozen=True)
+class IdentifyOptions:
+    """What to identify, from which bags, and where to write the parameters file."""
+
+    bags: Tuple[str, ...]
+    urdf: str
+    output: str
+    base_link: Optional[str] = None
+    tip_link: Optional[str] = None
+    start: Optional[float] = None
+    end: Optional[float] = None
+    identify: Tuple[str, ...] = DEFAULT_TERMS
+    validate: Tuple[str, ...] = ()
+    validate_fraction: Optional[float] = None
+    model_params: Optional[str] = None
+    joint_states_topic: str = '/joint_states'
+    accel_window: float = DEFAULT_HALF_WINDOW
+
+
+@dataclass
+class SetStats:
+    """Per-joint RMS [N m | N] and correlation of model vs measured, before and after."""
+
+    samples: int
+    rms_before: np.ndarray
+    rms_after: np.ndarray
+    corr_before: np.ndarray
+    corr_after: np.ndarray
+    time: np.ndarray = field(repr=False)
+    measured: np.ndarray = field(repr=False)
+    before: np.ndarray = field(repr=False)
+    after: np.ndarray = field(repr=False)
+
+
+@dataclass
+class IdentifyResult:
+    """What invdyn_identify found; ``parameters`` has been written to ``output``."""
+
+    joint_names: Tuple[str, ...]
+    identified: Tuple[str, ...]
+    parameters: object
+    fit: SetStats
+    validation: Optional[SetStats]
+    condition_number: float
+    output: str
+    warnings: List[str]
+    notes: List[str]
+    gamma: Optional[float] = None
+    payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
+    problems: List[str] = field(default_factory=list)
+
+
+def _check(opts: IdentifyOptions) -> Tuple[str, ...]:
+    terms = tuple(dict.fromkeys(opts.identify))
+    unknown = [t for t in terms if t not in TERMS]
+    if unknown or not terms:
+        raise BagError(f'--identify {",".join(opts.identify)}: unknown {unknown or "(empty)"}; '
+                       f'choose from {",".join(TERMS)}')
+    if 'inertial' in terms and 'payload' in terms:
+        raise BagError('--identify inertial,payload: a load on tip_link cannot be told apart from '
+                       "the inertial of the tip link's body; identify one of them")
+    if 'payload' in terms and not opts.tip_link:
+        raise BagError('--identify payload needs --tip-link (the link the load is fixed to)')
+    frac = opts.validate_fraction
+    if frac is not None and not 0.0 < frac < 1.0:
+        raise BagError(f'--validate-fraction must be in (0, 1), got {frac}')
+    if frac is not None and opts.validate:
+        raise BagError('give --validate or --validate-fraction, not both')
+    if opts.start is not None and opts.end is not None and opts.end <= opts.start:
+        raise BagError(f'--end {opts.end} must be after --start {opts.start}')
+    return terms
+
+
+def _load(opts: IdentifyOptions):
+    from invdyn_ros.core.model import RobotModel
+    from invdyn_ros.description.parameters import ModelParameters
+    from invdyn_ros.description.urdf import read_urdf_file
+    try:
+        xml = read_urdf_file(opts.urdf)
+        model = RobotModel.from_urdf_string(xml, base_link=opts.base_link,
+                                            tip_link=opts.tip_link)
+    except InvdynError as err:
+        raise BagError(f'--urdf {opts.urdf}: {err}') from None
+    start = None
+    if opts.model_params:
+        try:
+            start = ModelParameters.from_yaml(opts.model_params)
+        except InvdynError as err:
+            raise BagError(str(err)) from None
+        where = f'--model-params {opts.model_params}'
+        if start.robot != model.robot_name:
+            raise BagError(f"{where}: robot '{start.robot}', but the URDF is "
+                           f"'{model.robot_name}'")
+        bad = sorted(set(start.joints) - set(model.joint_names))
+        bad += sorted(set(start.links) - set(model.link_names))
+        if bad:
+            raise BagError(f'{where}: {", ".join(bad)} not in the model')
+    if opts.tip_link and model.link_frame(opts.tip_link)[0] < 0:
+        raise BagError(f'--tip-link {opts.tip_link} is fixed to the base: a load on it moves '
+                       'no joint')
+    return model, xml, start
+
+
+def _read(opts: IdentifyOptions, names) -> Tuple[List[Samples], List[Samples], List[str]]:
+    fit, val, problems = [], [], []
+    for bag in opts.bags:
+        samples, problem = read_samples(bag, names, opts.joint_states_topic, opts.accel_window)
+        part = window(samples, opts.start, opts.end)
+        if opts.validate_fraction:
+            part, held = hold_out(part, opts.validate_fraction)
+            val.append(held)
+        fit.append(part)
+        if problem:
+            problems.append(f'bag {bag} is damaged; used the {len(samples)} joint states read '
+                            f'before: {problem}')
+    for bag in opts.validate:
+        samples, problem = read_samples(bag, names, opts.joint_states_topic, opts.accel_window)
+        val.append(samples)
+        if problem:
+            problems.append(f'validation bag {bag} is damaged: {problem}')
+    return fit, val, problems
+
+
+def _moving_joints(fit: Samples, model) -> Tuple[List[int], List[str]]:
+    """Joints that move both ways in ≥ MOVING_SHARE of the samples, and warnings for the rest."""
+    jtype = model.bodies.jtype
+    moving, warnings = [], []
+    for j, name in enumerate(model.joint_names):
+        speed = MOVING_SPEED[int(jtype[model.body_joints.index(name)])]
+        up = float(np.mean(fit.v[:, j] > speed))
+        down = float(np.mean(fit.v[:, j] < -speed))
+        if min(up, down) >= MOVING_SHARE:
+            moving.append(j)
+        else:
+            warnings.append(f'joint {name!r} barely moves ({100 * up:.0f} % of the samples '
+                            f'faster than {speed:g} forwards, {100 * down:.0f} % backwards; '
+                            f'{100 * MOVING_SHARE:.0f} % each way needed): its friction and '
+                            'armature are left at the prior')
+    return moving, warnings
+
+
+def _fold_normals(A, b, lengths, folds) -> List[List[ident.Normal]]:
+    """Return per fold, per joint the unweighted normal equations (contiguous blocks per bag)."""
+    n = A.shape[0]
+    out = [[None] * n for _ in range(folds)]
+    offset = 0
+    spans: List[List[slice]] = [[] for _ in range(folds)]
+    for length in lengths:
+        edges = offset + np.linspace(0, length, folds + 1).astype(int)
+        for f in range(folds):
+            spans[f].append(slice(edges[f], edges[f + 1]))
+        offset += length
+    for f in range(folds):
+        for j in range(n):
+            parts = [ident.Normal.of(A[j, s], b[s, j]) for s in spans[f]]
+            out[f][j] = sum(parts[1:], parts[0])
+    return out
+
+
+def _weighted(per_joint: List[ident.Normal], sigma: np.ndarray) -> ident.Normal:
+    w = 1.0 / sigma ** 2
+    return ident.Normal(sum(n.H * w[j] for j, n in enumerate(per_joint)),
+                        sum(n.g * w[j] for j, n in enumerate(per_joint)),
+                        float(sum(n.d * w[j] for j, n in enumerate(per_joint))),
+                        sum(n.count for n in per_joint))
+
+
+def _sigma(residual: np.ndarray, effort: np.ndarray) -> np.ndarray:
+    rms = np.sqrt(np.mean(residual ** 2, axis=0))
+    scale = np.sqrt(np.mean(effort ** 2, axis=0))
+    return np.maximum(rms, np.maximum(1e-3 * scale, 1e-6 * max(float(scale.max()), 1e-6)))
+
+
+def _problem(design: Design, total: ident.Normal, terms) -> ident.Problem:
+    P = design.size
+    prior = design.prior()
+    x0, Q = prior.copy(), []
+    blocks = [idx for _, _, _, idx in design.blocks]
+    for _, link, _, idx in design.blocks:
+        x0[idx] = ip.padded_prior(prior[idx])
+        Q.append(ip.pseudo_inertia(x0[idx]))
+    if design.payload is not None:
+        idx = design.payload[2]
+        # A vague "no load" prior: 1 % of the arm's moving mass in a 5 cm ball on the tip.
+        m0 = max(1e-3, 1e-2 * design.model.total_mass)
+        x0[idx] = ip.from_inertial(m0, np.zeros(3), 0.4 * m0 * 0.05 ** 2 * np.eye(3))
+        Q.append(ip.pseudo_inertia(x0[idx]))
+        blocks.append(idx)
+    diag = np.diag(total.H)
+    floor = 1e-9 * max(float(np.mean(diag)), 1e-300)
+    in_block = np.zeros(P, dtype=bool)
+    for idx in blocks:
+        in_block[idx] = True
+    ridge = np.where(in_block, 0.0, 1e-9 * np.maximum(diag, floor))
+    bounded = design.bounded()
+    if bounded.size:
+        eps = 0.1 / np.sqrt(np.maximum(diag[bounded], floor))
+        x0[bounded] = np.maximum(x0[bounded], eps)
+    return ident.Problem(blocks=np.array(blocks).reshape(-1, 10), Q=np.array(Q).reshape(-1, 4, 4),
+                         bounded=bounded, ridge=ridge, x_ref=prior, x0=x0)
+
+
+def _quadratic_value(H, g, K, c) -> Tuple[float, np.ndarray]:
+    x = ident.solve_quadratic(ident.Normal(H, g, 0.0, 0), K, c)
+    dx = x - c
+    return float(0.5 * x @ H @ x - g @ x + 0.5 * dx @ K @ dx), x
+
+
+def _search_scales(design: Design, A, b, v, sigma, totals, K, center) -> None:
+    """Choose each fitted joint's velocity_scale: grid, then golden section; two sweeps."""
+    H = sum(t.H / sigma[j] ** 2 for j, t in enumerate(totals))
+    g = sum(t.g / sigma[j] ** 2 for j, t in enumerate(totals))
+    logs = np.log(SCALE_GRID)
+    for sweep in range(2):
+        for j, idx in design.friction.items():
+            c = idx[0]
+            Aj = A[j]
+            bj = b[:, j]
+
+            def value(log_s, commit=False):
+                col = np.tanh(v[:, j] / np.exp(log_s))
+                Aj[:, c] = col
+                row = (col @ Aj) / sigma[j] ** 2
+                H[c, :], H[:, c] = row, row
+                g[c] = (col @ bj) / sigma[j] ** 2
+                return _quadratic_value(H, g, K, center)[0]
+
+            if sweep == 0:
+                values = [value(s) for s in logs]
+                k = int(np.argmin(values))
+                lo, hi = logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)]
+                best = _golden(value, lo, hi, 10)
+            else:
+                here = np.log(design.scales[j])
+                best = _golden(value, here - 0.15, here + 0.15, 6)
+            value(best)  # leaves A[j]'s Coulomb column, H and g at the chosen scale
+            design.scales[j] = float(np.exp(best))
+
+
+def _golden(f, lo: float, hi: float, iters: int = 12) -> float:
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    a, b = lo, hi
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iters):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = f(d)
+    return c if fc < fd else d
+
+
+def _stats(time, measured, before, after) -> SetStats:
+    def corr(model):
+        out = np.full(measured.shape[1], np.nan)
+        for j in range(measured.shape[1]):
+            if np.std(model[:, j]) > 0 and np.std(measured[:, j]) > 0:
+                out[j] = np.corrcoef(model[:, j], measured[:, j])[0, 1]
+        return out
+
+    rms = [np.sqrt(np.mean((m - measured) ** 2, axis=0)) for m in (before, after)]
+    return SetStats(int(measured.shape[0]), rms[0], rms[1], corr(before), corr(after), time,
+                    measured, before, after)
+
+
+def _timeline(parts: List[Samples]) -> np.ndarray:
+    """Sample times with the bags placed one after the other [s] (for plots)."""
+    out, offset = [], 0.0
+    for p in parts:
+        out.append(p.t - p.t[0] + offset)
+        offset = out[-1][-1] + 1.0
+    return np.concatenate(out)
+
+
+def identify(opts: IdentifyOptions) -> IdentifyResult:
+    """Run the identification ``opts`` describe and write the parameters file (BagError)."""
+    with ident.one_blas_thread():
+        return _identify(opts)
+
+
+def _identify(opts: IdentifyOptions) -> IdentifyResult:
+    terms = _check(opts)
+    model, xml, start = _load(opts)
+    fit_parts, val_parts, problems = _read(opts, model.joint_names)
+    fit = Samples.stack(fit_parts)
+    warnings: List[str] = []
+    notes: List[str] = []
+    moving = list(range(model.nq))
+    if 'friction' in terms or 'armature' in terms:
+        moving, warnings = _moving_joints(fit, model)
+    design = Design(model, xml, start, 'inertial' in terms, 'payload' in terms,
+                    moving if 'friction' in terms else [], moving if 'armature' in terms else [])
+    if design.skipped:
+        notes.append('bodies without mass in the URDF are not identified: '
+                     + ', '.join(design.skipped))
+    if design.size == 0:
+        raise BagError('nothing to identify: every joint barely moves (see the warnings)\n'
+                       + '\n'.join(warnings))
+    A, known, before = design.rows(fit)
+    b = fit.effort - known
+    sigma = _sigma(fit.effort - before, fit.effort)
+    per_fold = _fold_normals(A, b, [len(p) for p in fit_parts], FOLDS)
+    totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
+              for j in range(model.nq)]
+    prob = _problem(design, _weighted(totals, sigma), terms)
+    has_blocks = len(prob.blocks) > 0
+    K = ident.quadratic_prior(prob, SEARCH_GAMMA)
+    if design.friction:
+        _search_scales(design, A, b, fit.v, sigma, totals, K, prob.x0)
+        per_fold = _fold_normals(A, b, [len(p) for p in fit_parts], FOLDS)
+        totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
+                  for j in range(model.nq)]
+    x_quad = ident.solve_quadratic(_weighted(totals, sigma), K, prob.x0)
+    sigma = _sigma(b - (A @ x_quad).T, fit.effort)
+    total = _weighted(totals, sigma)
+    gamma = None
+    if has_blocks:
+        cv = ident.choose_gamma([_weighted(per_fold[f], sigma) for f in range(FOLDS)], prob)
+        gamma = cv.chosen
+        table = ', '.join(f'{g:g}: {m:.4g}' for g, m in zip(cv.gammas, cv.mean))
+        notes.append(f'prior weight γ = {gamma:g} by {FOLDS}-fold cross-validation (held-out '
+                     f'weighted MSE per γ: {table})')
+    x = ident.solve(total, prob, gamma or 1.0)
+    base = structural_base(design, joint_limits(xml, model.joint_names))
+    cond, more_warnings, more_notes = excitation_report(
+        design, prob, total, x, gamma, base, COND_LIMIT, LEFT_AT_PRIOR)
+    warnings += more_warnings
+    notes += more_notes
+    params = design.parameters(x, source=opts.output)
+    _write(params, opts.output)
+    fit_stats = _stats(_timeline(fit_parts), fit.effort, before, design.predict(A, known, x))
+    val_stats = None
+    if val_parts:
+        val = Samples.stack(val_parts)
+        A_v, known_v, before_v = design.rows(val)
+        val_stats = _stats(_timeline(val_parts), val.effort, before_v,
+                           design.predict(A_v, known_v, x))
+    payload = None
+    if design.payload is not None:
+        payload = ip.to_inertial(x[design.payload[2]])
+    return IdentifyResult(joint_names=model.joint_names, identified=terms, parameters=params,
+                          fit=fit_stats, validation=val_stats, condition_number=cond,
+                          output=opts.output, warnings=warnings, notes=notes, gamma=gamma,
+                          payload=payload, problems=problems)
+
+
+def _write(params, path: str) -> None:
+    from invdyn_ros.description.parameters import ModelParameters
+    try:
+        params.to_yaml(path)
+    except OSError as err:
+        raise BagError(f'-o {path}: {err}') from None
+    # What the node and invdyn_check will read: refuse to leave a file they would refuse.
+    ModelParameters.from_yaml(path)
