@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_core.py
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_check.py
+	$(PY) bench/bench_identify.py
 
 bags: $(STAMP)
 	$(PY) -m tools.make_bags

@@ -29,7 +29,11 @@ DEFAULT_TERMS = ('friction', 'inertial')
 COND_LIMIT = 1000.0
 """Largest condition number of the column-normalised base regressor taken as well excited."""
 MOVING_SPEED = (0.05, 0.01)
-"""Speed [rad/s, m/s] above which a revolute (prismatic) joint counts as moving."""
+"""Speed [rad/s, m/s] above which a revolute (prismatic) joint counts as moving, or 2 % of its
+URDF velocity limit when that is lower (a small gripper)."""
+SATURATED = 0.10
+"""Share of the samples that must be faster than 2 velocity_scale (tanh ≥ 0.96) for Coulomb and
+viscous friction to be told apart."""
 MOVING_SHARE = 0.05
 """Share of the fit samples a joint must move in EACH direction for its friction to be fitted."""
 LEFT_AT_PRIOR = 0.05
@@ -163,12 +167,14 @@ def _read(opts: IdentifyOptions, names) -> Tuple[List[Samples], List[Samples], L
     return fit, val, problems
 
 
-def _moving_joints(fit: Samples, model) -> Tuple[List[int], List[str]]:
+def _moving_joints(fit: Samples, model, limits) -> Tuple[List[int], List[str]]:
     """Joints that move both ways in ≥ MOVING_SHARE of the samples, and warnings for the rest."""
     jtype = model.bodies.jtype
     moving, warnings = [], []
     for j, name in enumerate(model.joint_names):
         speed = MOVING_SPEED[int(jtype[model.body_joints.index(name)])]
+        if name not in limits.missing:
+            speed = min(speed, 0.02 * float(limits.velocity[j]))
         up = float(np.mean(fit.v[:, j] > speed))
         down = float(np.mean(fit.v[:, j] < -speed))
         if min(up, down) >= MOVING_SHARE:
@@ -179,6 +185,20 @@ def _moving_joints(fit: Samples, model) -> Tuple[List[int], List[str]]:
                             f'{100 * MOVING_SHARE:.0f} % each way needed): its friction and '
                             'armature are left at the prior')
     return moving, warnings
+
+
+def _unsaturated(design: Design, fit: Samples) -> List[str]:
+    """Warn where the speeds rarely pass the Coulomb transition: Coulomb ≈ viscous there."""
+    out = []
+    for j in design.friction:
+        s = design.scales[j]
+        share = float(np.mean(np.abs(fit.v[:, j]) > 2.0 * s))
+        if share < SATURATED:
+            out.append(f'joint {design.model.joint_names[j]!r}: only {100 * share:.0f} % of the '
+                       f'samples are faster than 2 x velocity_scale ({2 * s:.3g}): its coulomb '
+                       'and viscous friction are not told apart (their sum near the speeds seen '
+                       'is)')
+    return out
 
 
 def _fold_normals(A, b, lengths, folds) -> List[List[ident.Normal]]:
@@ -259,17 +279,23 @@ def _search_scales(design: Design, A, b, v, sigma, totals, K, center) -> None:
             Aj = A[j]
             bj = b[:, j]
 
-            def value(log_s, commit=False):
-                col = np.tanh(v[:, j] / np.exp(log_s))
-                Aj[:, c] = col
-                row = (col @ Aj) / sigma[j] ** 2
+            def place(row, gc):
                 H[c, :], H[:, c] = row, row
-                g[c] = (col @ bj) / sigma[j] ** 2
+                g[c] = gc
                 return _quadratic_value(H, g, K, center)[0]
 
+            def value(log_s):
+                col = np.tanh(v[:, j] / np.exp(log_s))
+                Aj[:, c] = col
+                return place((col @ Aj) / sigma[j] ** 2, (col @ bj) / sigma[j] ** 2)
+
             if sweep == 0:
-                values = [value(s) for s in logs]
-                k = int(np.argmin(values))
+                # The grid's columns at once: one product instead of one per candidate.
+                C = np.tanh(v[:, j, None] / SCALE_GRID)
+                rows = (C.T @ Aj) / sigma[j] ** 2
+                rows[:, c] = np.einsum('nk,nk->k', C, C) / sigma[j] ** 2
+                gcs = (C.T @ bj) / sigma[j] ** 2
+                k = int(np.argmin([place(rows[i], gcs[i]) for i in range(len(logs))]))
                 lo, hi = logs[max(k - 1, 0)], logs[min(k + 1, len(logs) - 1)]
                 best = _golden(value, lo, hi, 10)
             else:
@@ -327,13 +353,14 @@ def identify(opts: IdentifyOptions) -> IdentifyResult:
 def _identify(opts: IdentifyOptions) -> IdentifyResult:
     terms = _check(opts)
     model, xml, start = _load(opts)
+    limits = joint_limits(xml, model.joint_names)
     fit_parts, val_parts, problems = _read(opts, model.joint_names)
     fit = Samples.stack(fit_parts)
     warnings: List[str] = []
     notes: List[str] = []
     moving = list(range(model.nq))
     if 'friction' in terms or 'armature' in terms:
-        moving, warnings = _moving_joints(fit, model)
+        moving, warnings = _moving_joints(fit, model, limits)
     design = Design(model, xml, start, 'inertial' in terms, 'payload' in terms,
                     moving if 'friction' in terms else [], moving if 'armature' in terms else [])
     if design.skipped:
@@ -367,10 +394,10 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
         notes.append(f'prior weight γ = {gamma:g} by {FOLDS}-fold cross-validation (held-out '
                      f'weighted MSE per γ: {table})')
     x = ident.solve(total, prob, gamma or 1.0)
-    base = structural_base(design, joint_limits(xml, model.joint_names))
+    base = structural_base(design, limits)
     cond, more_warnings, more_notes = excitation_report(
         design, prob, total, x, gamma, base, COND_LIMIT, LEFT_AT_PRIOR)
-    warnings += more_warnings
+    warnings += more_warnings + _unsaturated(design, fit)
     notes += more_notes
     params = design.parameters(x, source=opts.output)
     _write(params, opts.output)

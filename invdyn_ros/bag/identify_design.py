@@ -124,20 +124,19 @@ class Design:
         Y = self.model.regressor(s.q, s.v, s.a)
         before = Y @ self.prior_body.reshape(-1)
         known = before.copy()
-        n = Y.shape[1]
-        A = np.zeros((n, Y.shape[0], self.size))
+        N, n = Y.shape[:2]
+        A = np.zeros((n, N, self.size))
+        for body, link, X, idx in self.blocks:
+            Yb = Y[:, :, 10 * body:10 * body + 10]
+            A[:, :, idx[0]:idx[-1] + 1] = np.moveaxis(Yb @ X, 1, 0)
+            known -= Yb @ (X @ self.link_pi[link])
+        if self.payload is not None:
+            body, X, idx = self.payload
+            A[:, :, idx[0]:idx[-1] + 1] = np.moveaxis(Y[:, :, 10 * body:10 * body + 10] @ X,
+                                                      1, 0)
         for j in range(n):
-            Yj = Y[:, j, :]
-            for body, link, X, idx in self.blocks:
-                cols = slice(idx[0], idx[-1] + 1)
-                A[j, :, cols] = Yj[:, 10 * body:10 * body + 10] @ X
-                known[:, j] -= A[j, :, cols] @ self.link_pi[link]
-            if self.payload is not None:
-                body, X, idx = self.payload
-                A[j, :, idx[0]:idx[-1] + 1] = Yj[:, 10 * body:10 * body + 10] @ X
             joint = self._joint(j)
-            tau_f = joint.friction.torque(s.v[:, j]) + joint.armature * s.a[:, j]
-            before[:, j] += tau_f
+            before[:, j] += joint.friction.torque(s.v[:, j]) + joint.armature * s.a[:, j]
             if j in self.friction:
                 c, b, o = self.friction[j]
                 A[j, :, c] = np.tanh(s.v[:, j] / self.scales[j])
