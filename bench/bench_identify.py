@@ -7,7 +7,8 @@ invdyn_identify on real data (fit on one run, validate on another) and its speed
    RMS of measured − model after identification ÷ before (the URDF model), and their mean.
 2. Speed: 20 s of a 7-DoF arm at 1 kHz (a synthetic bag made here: arm7 with changed inertials,
    friction, armature and 1 % noise), the whole identify() call (bag reading included), after
-   one warm-up on a short bag (numba's on-disk cache loaded); best of two.
+   one warm-up on a short bag (numba's on-disk cache loaded); best of two, wall and CPU time
+   (all threads: on a machine shared with other work the wall time is the larger).
 """
 import argparse
 from pathlib import Path
@@ -65,14 +66,16 @@ def speed(tmp: Path, duration: float, rate: float, terms) -> None:
     cold = time.perf_counter()
     run('warm')
     cold = time.perf_counter() - cold
-    times = []
+    times, cpu = [], []
     for _ in range(2):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = run('big')
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    best = int(np.argmin(times))
     print(f'speed: identify {",".join(terms)} on {result.fit.samples} joint states ({duration:g} '
-          f's at {rate:g} Hz, 7 joints, {result.parameters.robot}): {min(times):.2f} s '
-          f'(limit 10 s, goal 3 s); a 2 s bag before it: {cold:.2f} s')
+          f's at {rate:g} Hz, 7 joints, {result.parameters.robot}): {times[best]:.2f} s wall, '
+          f'{cpu[best]:.2f} s CPU (limit 10 s, goal 3 s); a 2 s bag before it: {cold:.2f} s')
 
 
 def main() -> None:

@@ -18,8 +18,8 @@ from invdyn_ros.bag.identify_data import Samples
 from invdyn_ros.core import identification as ident
 import numpy as np
 
-RANDOM_STATES = 200
-"""At least this many random states for the base-parameter analysis (more for large models)."""
+RANDOM_STATES = 50
+"""At least this many random states for the base-parameter analysis, and 4 rows per unknown."""
 
 
 def random_samples(limits, count: int, seed: int = 0) -> Samples:
@@ -33,14 +33,14 @@ def random_samples(limits, count: int, seed: int = 0) -> Samples:
 
 def regressor_base(model, limits) -> List[int]:
     """Return the base columns of ``model.regressor`` (a fixed choice: the same every call)."""
-    s = random_samples(limits, max(RANDOM_STATES, 3 * 10 * len(model.body_joints) // model.nq))
+    s = random_samples(limits, max(RANDOM_STATES, -(-40 * len(model.body_joints) // model.nq)))
     Y = model.regressor(s.q, s.v, s.a)
     return ident.independent_columns(Y.reshape(-1, Y.shape[-1]))
 
 
 def structural_base(design, limits) -> List[int]:
     """Return the indices of the base unknowns (independent columns on random states)."""
-    count = max(RANDOM_STATES, 3 * design.size)
+    count = max(RANDOM_STATES, -(-4 * design.size // design.model.nq))
     A = design.rows(random_samples(limits, count))[0]
     return ident.independent_columns(A.reshape(-1, design.size))
 

@@ -288,28 +288,27 @@ def data_share(normal: Normal, prob: Problem, x: np.ndarray, gamma: float) -> np
 
 def independent_columns(A: np.ndarray, rtol: float = 1e-6) -> List[int]:
     """
-    Return the indices of a maximal set of linearly independent columns of A (M, P), ascending.
+    Return the first maximal set of linearly independent columns of A (M, P), in column order.
 
-    Gram–Schmidt with column pivoting on unit-norm columns (each projection done twice): on a
-    regressor
-    of random states this finds the base parameters (Gautier & Khalil 1990: the standard
-    parameters that no other combination of columns reproduces).
+    Column k is kept when, scaled to unit norm, it has more than ``rtol`` left after projecting
+    out the columns kept before it (twice, against round-off): the classic base parameters
+    (Gautier & Khalil 1990) when A is a regressor of random states. Taking columns in order, not
+    by pivoting, makes the choice the same for any generic set of states.
     """
     norms = np.linalg.norm(A, axis=0)
-    R = np.where(norms > 0, A / np.where(norms > 0, norms, 1.0), 0.0)
+    basis = np.zeros((A.shape[0], 0))
     chosen: List[int] = []
-    left = np.ones(A.shape[1], dtype=bool)
-    for _ in range(A.shape[1]):
-        resid = np.where(left, np.linalg.norm(R, axis=0), -1.0)
-        k = int(np.argmax(resid))
-        if resid[k] < rtol:
-            break
-        qv = R[:, k] / resid[k]
-        for _ in range(2):  # twice: one projection leaves round-off of the size of rtol
-            R -= np.outer(qv, qv @ R)
-        chosen.append(k)
-        left[k] = False
-    return sorted(chosen)
+    for k in range(A.shape[1]):
+        if norms[k] == 0.0:
+            continue
+        r = A[:, k] / norms[k]
+        for _ in range(2):
+            r = r - basis @ (basis.T @ r)
+        left = float(np.linalg.norm(r))
+        if left > rtol:
+            chosen.append(k)
+            basis = np.column_stack([basis, r / left])
+    return chosen
 
 
 def condition_number(H: np.ndarray) -> float:
