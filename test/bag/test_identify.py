@@ -233,3 +233,17 @@ def test_true_robot_torque_is_independent_of_the_regressor():
     model = RobotModel.from_urdf_string(XML)
     t, q, v, a = random_motion(model, XML, 1.0, 100.0)
     np.testing.assert_allclose(robot.torque(model, q, v, a), model.inverse_dynamics(q, v, a))
+
+
+def test_several_bags_are_stacked(bags, robot, tmp_path):
+    """Two fit bags: every sample of both is fitted; friction is still found within 5 %."""
+    fit, _, val, _ = bags
+    both = identify(IdentifyOptions(bags=(str(fit), str(val)), urdf=URDF,
+                                    output=str(tmp_path / 'p.yaml'),
+                                    identify=('friction', 'armature', 'inertial')))
+    assert both.fit.samples == 10000 + 4000
+    assert both.validation is None
+    for j, name in enumerate(both.joint_names):
+        f = both.parameters.joints[name].friction
+        assert f.coulomb == pytest.approx(robot.coulomb[j], rel=0.05), name
+        assert f.viscous == pytest.approx(robot.viscous[j], rel=0.05), name
