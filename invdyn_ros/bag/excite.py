@@ -19,6 +19,7 @@ budget.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 import time
 from typing import Optional, Tuple
 
@@ -36,7 +37,6 @@ class ExciteOptions:
     urdf: str
     output: str
     base_link: Optional[str] = None
-    tip_link: Optional[str] = None
     period: float = 10.0
     harmonics: int = 5
     repeats: int = 1
@@ -46,6 +46,7 @@ class ExciteOptions:
     seed: int = 0
     topic: str = '/joint_trajectory'
     lead_in: float = 3.0
+    overwrite: bool = False
 
 
 @dataclass
@@ -186,8 +187,7 @@ def _excite(opts: ExciteOptions) -> ExciteResult:
     _check(opts)
     try:
         xml = read_urdf_file(opts.urdf)
-        model = RobotModel.from_urdf_string(xml, base_link=opts.base_link,
-                                            tip_link=opts.tip_link)
+        model = RobotModel.from_urdf_string(xml, base_link=opts.base_link)
     except InvdynError as err:
         raise BagError(f'--urdf {opts.urdf}: {err}') from None
     limits = joint_limits(xml, model.joint_names)
@@ -255,7 +255,11 @@ def trajectory_points(result: ExciteResult, opts: ExciteOptions):
 
 
 def write_bag(result: ExciteResult, opts: ExciteOptions) -> None:
-    """Write one trajectory_msgs/JointTrajectory with every point on ``opts.topic``."""
+    """Write one trajectory_msgs/JointTrajectory with every point on ``opts.topic``.
+
+    An existing bag is replaced only with ``opts.overwrite`` (never a directory that is not a
+    bag: BagWriter refuses that).
+    """
     from invdyn_ros.bag.bagio import BagWriter, ros2_typestore
     store = ros2_typestore()
     types = store.types
@@ -273,7 +277,7 @@ def write_bag(result: ExciteResult, opts: ExciteOptions) -> None:
         header=header, joint_names=list(result.joint_names), points=points)
     data = store.serialize_cdr(msg, 'trajectory_msgs/msg/JointTrajectory')
     try:
-        with BagWriter(opts.output, overwrite=True) as writer:
+        with BagWriter(opts.output, overwrite=opts.overwrite) as writer:
             writer.add_topic(opts.topic, 'trajectory_msgs/msg/JointTrajectory')
             writer.write(opts.topic, time.time_ns(), bytes(data))
     except OSError as err:
@@ -297,6 +301,8 @@ def write_yaml(result: ExciteResult, opts: ExciteOptions, path: str) -> None:
             f'{opts.harmonics} harmonics, condition number {result.condition_number:.4g}\n'
             '# a trajectory_msgs/JointTrajectory: ros2 topic pub --once '
             '<controller>/joint_trajectory trajectory_msgs/msg/JointTrajectory "$(cat FILE)"\n')
+    if Path(path).exists() and not opts.overwrite:
+        raise BagError(f'--yaml {path} exists already (give --overwrite to replace it)')
     try:
         with open(path, 'w', encoding='utf-8') as out:
             out.write(head + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None,

@@ -12,6 +12,7 @@ cross-validation on contiguous blocks. Never imports rclpy.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import List, Optional, Tuple
 
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
@@ -112,6 +113,11 @@ def _check(opts: IdentifyOptions) -> Tuple[str, ...]:
         raise BagError(f'--validate-fraction must be in (0, 1), got {frac}')
     if frac is not None and opts.validate:
         raise BagError('give --validate or --validate-fraction, not both')
+    out = Path(opts.output).resolve()
+    for given in (opts.urdf, *opts.bags, *opts.validate):
+        path = Path(given).resolve()
+        if out == path or path in out.parents:
+            raise BagError(f'-o {opts.output} would overwrite (or write into) the input {given}')
     if opts.start is not None and opts.end is not None and opts.end <= opts.start:
         raise BagError(f'--end {opts.end} must be after --start {opts.start}')
     return terms

@@ -23,7 +23,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help='bag to write (one trajectory_msgs/JointTrajectory)')
     p.add_argument('--yaml', metavar='FILE', help='YAML of the points (default OUT_BAG.yaml)')
     p.add_argument('--base-link', help='model only the subtree below this link')
-    p.add_argument('--tip-link', help='tip link (a payload on it is not modelled here)')
     p.add_argument('--topic', default=_DEFAULTS.topic, help='topic in the bag (%(default)s)')
     p.add_argument('--period', type=float, default=_DEFAULTS.period, metavar='S',
                    help='period T of the series [s] (default %(default)s)')
@@ -40,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--time-budget', type=float, default=_DEFAULTS.time_budget, metavar='S',
                    help='wall-clock budget of the optimisation [s] (default %(default)s)')
     p.add_argument('--seed', type=int, default=_DEFAULTS.seed, help='random starts’ seed')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing OUT_BAG / YAML')
     return p
 
 
@@ -48,10 +48,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     yaml_path = args.yaml or f'{args.output.rstrip("/")}.yaml'
     opts = ExciteOptions(
-        urdf=args.urdf, output=args.output, base_link=args.base_link, tip_link=args.tip_link,
+        urdf=args.urdf, output=args.output, base_link=args.base_link,
         period=args.period, harmonics=args.harmonics, repeats=args.repeats, rate=args.rate,
         margin=args.margin, time_budget=args.time_budget, seed=args.seed, topic=args.topic,
-        lead_in=args.lead_in)
+        lead_in=args.lead_in, overwrite=args.overwrite)
     try:
         result = excite(opts)
         write_bag(result, opts)

@@ -128,3 +128,14 @@ def test_bad_input_exits_2(tmp_path, capsys, argv, message):
     rc = main(['--urdf', URDF, '-o', str(tmp_path / 'b'), '--time-budget', '1', *argv])
     assert rc == 2
     assert message in capsys.readouterr().err
+
+
+def test_existing_output_is_kept_without_overwrite(written, capsys):
+    _, _, bag, yaml_path = written
+    before = yaml_path.read_text()
+    rc = main(['--urdf', URDF, '-o', str(bag), '--time-budget', '0.5', *ARGS])
+    assert rc == 2 and 'exists already' in capsys.readouterr().err
+    assert yaml_path.read_text() == before
+    assert main(['--urdf', URDF, '-o', str(bag), '--time-budget', '0.5', '--overwrite',
+                 *ARGS]) == 0
+    _points(bag)

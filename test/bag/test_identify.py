@@ -247,3 +247,12 @@ def test_several_bags_are_stacked(bags, robot, tmp_path):
         f = both.parameters.joints[name].friction
         assert f.coulomb == pytest.approx(robot.coulomb[j], rel=0.05), name
         assert f.viscous == pytest.approx(robot.viscous[j], rel=0.05), name
+
+
+def test_output_never_replaces_an_input(bags, tmp_path, capsys):
+    urdf = tmp_path / 'robot.urdf'
+    urdf.write_text(XML)
+    for out in (urdf, bags[0], bags[0] / 'x.yaml'):
+        rc = main([str(bags[0]), '--urdf', str(urdf), '-o', str(out), '--identify', 'friction'])
+        assert rc == 2 and 'would overwrite' in capsys.readouterr().err
+    assert urdf.read_text() == XML
