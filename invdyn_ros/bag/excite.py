@@ -255,7 +255,8 @@ def trajectory_points(result: ExciteResult, opts: ExciteOptions):
 
 
 def write_bag(result: ExciteResult, opts: ExciteOptions) -> None:
-    """Write one trajectory_msgs/JointTrajectory with every point on ``opts.topic``.
+    """
+    Write one trajectory_msgs/JointTrajectory with every point on ``opts.topic``.
 
     An existing bag is replaced only with ``opts.overwrite`` (never a directory that is not a
     bag: BagWriter refuses that).
