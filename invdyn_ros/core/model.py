@@ -5,17 +5,29 @@ RobotModel: an immutable multibody model built once, with the dynamics as method
 Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N]. The
 dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
 """
+import os
 import threading
-from typing import Dict, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import (
+    Any, Dict, List, Mapping, NamedTuple, NoReturn, Optional, Protocol, Sequence, Tuple, Union,
+)
 
-from invdyn_ros.core.inertia import check_inertia, spatial_inertia_at, transform_spatial_inertia
+from invdyn_ros.core.inertia import (
+    check_inertia, compound, rotated_inertia, spatial_inertia_at, transform_spatial_inertia,
+)
 from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
+from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.kernels import regressor as reg
+from invdyn_ros.core.kernels.jitcache import ensure_fresh_cache
+from invdyn_ros.core.kernels.layout import ARMATURE, INV_SCALE, N_TERMS, pack_bodies, pack_context
+from invdyn_ros.core.kernels.status import (
+    KernelError, NonFiniteInput, NonFiniteResult, NotPositiveDefinite,
+)
 from invdyn_ros.core.spatial import inv_T
-from invdyn_ros.errors import DynamicsError, InertiaError, StateError
+from invdyn_ros.errors import DynamicsError, InertiaError, ParametersError, StateError
 import numpy as np
+from numpy.typing import ArrayLike
 
 _IDENTITY4 = np.eye(4)
 _F64 = np.dtype(np.float64)
@@ -49,13 +61,37 @@ class BodyArrays(NamedTuple):
     T_tip_body: np.ndarray
 
 
-def _frozen(x: np.ndarray) -> np.ndarray:
+Part = Tuple[float, np.ndarray, np.ndarray]
+"""(mass [kg], com (3,) [m], I_com (3, 3) [kg m²]) of a rigid part in a body's frame."""
+
+
+class Parameters(Protocol):
+    """What :meth:`RobotModel.with_parameters` reads (``invdyn_ros.ModelParameters``)."""
+
+    @property
+    def robot(self) -> str:
+        """Return the robot name the parameters are for."""
+
+    @property
+    def joints(self) -> Mapping[str, Any]:
+        """Return each named joint's armature and friction."""
+
+    @property
+    def links(self) -> Mapping[str, Any]:
+        """Return each named link's inertial."""
+
+    @property
+    def source(self) -> Optional[str]:
+        """Return the file the parameters came from, or None."""
+
+
+def _frozen(x: ArrayLike) -> np.ndarray:
     x = np.array(x)
     x.setflags(write=False)
     return x
 
 
-def _as_real(x, name: str) -> np.ndarray:
+def _as_real(x: ArrayLike, name: str) -> np.ndarray:
     """
     Return x as a C-contiguous, writeable float64 array, or raise StateError naming it.
 
@@ -86,11 +122,16 @@ class RobotModel:
     """
 
     def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
-                 tip_link: Optional[str], gravity: Sequence[float],
-                 body_joints: Sequence[str], parent, jtype, src, mul, off, axis, R_home, p_home,
-                 G, link_frames: Dict[str, Tuple[int, np.ndarray]],
+                 tip_link: Optional[str], gravity: ArrayLike,
+                 body_joints: Sequence[str], parent: ArrayLike, jtype: ArrayLike,
+                 src: ArrayLike, mul: ArrayLike, off: ArrayLike, axis: ArrayLike,
+                 R_home: ArrayLike, p_home: ArrayLike, G: ArrayLike,
+                 link_frames: Dict[str, Tuple[int, np.ndarray]],
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
-                 G_unloaded=None) -> None:
+                 G_unloaded: Optional[ArrayLike] = None, parameters: Optional[Parameters] = None,
+                 joint_terms_: Optional[np.ndarray] = None,
+                 link_inertials: Optional[Mapping[str, Optional[Part]]] = None,
+                 warnings: Sequence[str] = ()) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -98,14 +139,25 @@ class RobotModel:
         self._gravity = _frozen(np.asarray(gravity, dtype=float).reshape(3))
         self._body_joints = tuple(body_joints)
         self._link_frames = {name: (int(b), _frozen(T)) for name, (b, T) in link_frames.items()}
-        self._parts = {'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off,
-                       'axis': axis, 'R_home': R_home, 'p_home': p_home}
+        self._parts: Dict[str, Any] = {
+            'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off, 'axis': axis,
+            'R_home': R_home, 'p_home': p_home}
         self._G = _frozen(G)
         self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
         self._payload = payload
+        self._parameters = parameters
+        # Each modelled link's (mass, com, I_com) in its body's frame as the URDF gives it (None:
+        # massless), so that a parameters file can replace one and the body be lumped again.
+        self._link_inertials = dict(link_inertials or {})
+        # (n, 5) per-joint armature and friction (joint_terms), or None: a model without them
+        # never calls those kernels.
+        self._jt = joint_terms_
+        self._warnings = tuple(str(w) for w in warnings)
+        # Before the first kernel loads: drop cached kernels compiled from older sources.
+        ensure_fresh_cache()
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
-        self._fb = dyn.pack_bodies(G=self._G, **self._parts)
+        self._fb = pack_bodies(G=self._G, **self._parts)
         n = len(self._joint_names)
         self._shape = (n,)
         self._zeros = np.zeros(n)
@@ -117,36 +169,56 @@ class RobotModel:
             body, T_body_tip = self._link_frames[tip_link]
             self._tip_body, self._T_tip_body = body, _frozen(inv_T(T_body_tip))
         # Kernel contexts: full dynamics, gravity only (no tip), velocity products only.
-        self._ctx = dyn.pack_context(self._gravity, self._tip_body, self._T_tip_body)
-        self._ctx_gravity = dyn.pack_context(self._gravity, -1, _IDENTITY4)
-        self._ctx_inertial = dyn.pack_context(np.zeros(3), -1, _IDENTITY4)
+        self._ctx = pack_context(self._gravity, self._tip_body, self._T_tip_body)
+        self._ctx_gravity = pack_context(self._gravity, -1, _IDENTITY4)
+        self._ctx_inertial = pack_context(np.zeros(3), -1, _IDENTITY4)
         self._regressor_pack = None  # packed on the first regressor() call
 
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_urdf_string(cls, xml: Union[str, bytes], base_link: Optional[str] = None,
                          tip_link: Optional[str] = None,
-                         gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
+                         gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                         urdf_dynamics: bool = False,
+                         strict_inertia: bool = True) -> 'RobotModel':
         """
         Build a model from URDF text; raise URDFError naming the culprit on bad input.
 
         ``bytes`` are decoded as their XML declaration says; a ``str`` is taken as already decoded.
+        ``urdf_dynamics``: take joint friction from ``<dynamics damping friction>`` and armature
+        from Drake's rotor tags (off by default: many URDFs carry simulation values there).
+        An inertia that is not positive semi-definite beyond rounding is a URDFError, or with
+        ``strict_inertia=False`` replaced by the nearest valid one. What was ignored or replaced
+        is issued as a URDFWarning and kept in :attr:`warnings`.
         """
-        from invdyn_ros.description.urdf import model_from_urdf_string
-        return model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
-                                      gravity=gravity)
+        return cls._from_urdf(xml, base_link, tip_link, gravity, urdf_dynamics, strict_inertia)
 
     @classmethod
-    def from_urdf_file(cls, path, base_link: Optional[str] = None,
+    def from_urdf_file(cls, path: Union[str, 'os.PathLike[str]'], base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
-                       gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> 'RobotModel':
-        """Build a model from a URDF file; raise URDFError naming the culprit on bad input."""
+                       gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                       urdf_dynamics: bool = False,
+                       strict_inertia: bool = True) -> 'RobotModel':
+        """Build a model from a URDF file; see :meth:`from_urdf_string`."""
         from invdyn_ros.description.urdf import read_urdf_file
-        return cls.from_urdf_string(read_urdf_file(path), base_link=base_link,
-                                    tip_link=tip_link, gravity=gravity)
+        return cls._from_urdf(read_urdf_file(path), base_link, tip_link, gravity, urdf_dynamics,
+                              strict_inertia)
 
-    def with_payload(self, mass: float, com: Sequence[float],
-                     inertia: Sequence[float]) -> 'RobotModel':
+    @classmethod
+    def _from_urdf(cls, xml: Union[str, bytes], base_link: Optional[str],
+                   tip_link: Optional[str], gravity: Sequence[float], urdf_dynamics: bool,
+                   strict_inertia: bool) -> 'RobotModel':
+        from invdyn_ros.description.urdf import model_from_urdf_string
+        # stacklevel 4: a URDFWarning points at the caller of from_urdf_string/from_urdf_file.
+        model = model_from_urdf_string(cls, xml, base_link=base_link, tip_link=tip_link,
+                                       gravity=gravity, strict_inertia=strict_inertia,
+                                       stacklevel=4)
+        if urdf_dynamics:
+            from invdyn_ros.description.parameters import from_urdf
+            model = model.with_parameters(from_urdf(xml))
+        return model
+
+    def with_payload(self, mass: float, com: ArrayLike, inertia: ArrayLike) -> 'RobotModel':
         """
         Return a copy with a rigid load on ``tip_link``; this model is unchanged.
 
@@ -157,12 +229,12 @@ class RobotModel:
             raise StateError('a payload needs a tip_link, and this model has none')
         try:
             mass = float(mass)
-            com = np.asarray(com, dtype=float).reshape(-1)
+            c = np.asarray(com, dtype=float).reshape(-1)
             values = np.asarray(inertia, dtype=float).reshape(-1)
         except (TypeError, ValueError) as err:
             raise InertiaError(f'payload: mass, com and inertia must be numbers ({err})') from None
-        if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {com.tolist()}')
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {c.tolist()}')
         if values.shape != (6,):
             raise InertiaError('payload: inertia must be 6 numbers (ixx ixy ixz iyy iyz izz), '
                                f'got {values.size}')
@@ -171,14 +243,72 @@ class RobotModel:
         check_inertia(mass, I_com, 'payload: ')
         G = np.array(self._G_unloaded)
         if self._tip_body >= 0:
-            G_tip = spatial_inertia_at(mass, com, I_com)
+            G_tip = spatial_inertia_at(mass, c, I_com)
             G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)
         return RobotModel(
             robot_name=self._robot_name, joint_names=self._joint_names,
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
-            G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
-            **self._parts)
+            G_unloaded=self._G_unloaded, payload=(mass, _frozen(c), _frozen(I_com)),
+            parameters=self._parameters, joint_terms_=self._jt,
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+
+    def with_parameters(self, params: Parameters) -> 'RobotModel':
+        """
+        Return a copy with the joint friction and armature of ``params`` (ModelParameters).
+
+        Joints ``params`` does not name get none; this model is unchanged. Raise
+        ParametersError, naming the source, for another robot or a joint the model does not
+        actuate. (Link inertials of ``params.links`` are applied by ``from_urdf_*``.)
+        """
+        where = params.source or 'model parameters'
+        if params.robot != self._robot_name:
+            raise ParametersError(f"{where}: robot '{params.robot}' is not this model's robot "
+                                  f"'{self._robot_name}'")
+        index = {name: j for j, name in enumerate(self._joint_names)}
+        jt = np.zeros((len(index), N_TERMS))
+        jt[:, INV_SCALE] = 1.0
+        for name, joint in params.joints.items():
+            if name not in index:
+                what = ('a mimic joint (give its terms to the joint it follows)'
+                        if name in self._body_joints else 'not an actuated joint of the model')
+                raise ParametersError(f'{where}: joints.{name}: {what}')
+            f = joint.friction
+            jt[index[name]] = (joint.armature, f.coulomb, f.viscous, f.offset,
+                               1.0 / f.velocity_scale)
+        unused = not np.any(jt[:, :INV_SCALE])
+        G = self._lumped(params.links, where)
+        model = RobotModel(
+            robot_name=self._robot_name, joint_names=self._joint_names,
+            base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
+            body_joints=self._body_joints, link_frames=self._link_frames, G=G,
+            parameters=params, joint_terms_=None if unused else _frozen(jt),
+            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+        if self._payload is None:
+            return model
+        mass, com, I_com = self._payload
+        return model.with_payload(mass, com, I_com[np.triu_indices(3)])
+
+    def _lumped(self, links: Mapping[str, Any], where: str) -> np.ndarray:
+        """Return the bodies' payload-free 𝒢 with the inertials of ``links`` for the URDF's."""
+        parts: Dict[int, List[Part]] = {}
+        for name, part in self._link_inertials.items():
+            body, T_body_link = self._link_frames[name]
+            if name in links:
+                li = links[name]
+                R, p = T_body_link[:3, :3], T_body_link[:3, 3]
+                part = (float(li.mass), R @ np.asarray(li.com) + p,
+                        rotated_inertia(li.matrix(), R.T))
+            if part is not None and body >= 0:
+                parts.setdefault(body, []).append(part)
+        unknown = sorted(set(links) - set(self._link_inertials))
+        if unknown:
+            raise ParametersError(f'{where}: links.{unknown[0]}: not a modelled link of robot '
+                                  f"'{self._robot_name}'")
+        if not links:
+            return self._G_unloaded
+        return np.array([spatial_inertia_at(*compound(parts[k])) if k in parts
+                         else np.zeros((6, 6)) for k in range(len(self._body_joints))])
 
     # ------------------------------------------------------------------ description
     @property
@@ -234,6 +364,23 @@ class RobotModel:
         return self._payload
 
     @property
+    def parameters(self) -> Optional[Parameters]:
+        """Return the model parameters applied by :meth:`with_parameters`, or None."""
+        return self._parameters
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Return each joint's reflected rotor inertia [kg m² | kg] (zeros without any)."""
+        if self._jt is None:
+            return _frozen(self._zeros)
+        return _frozen(self._jt[:, ARMATURE])
+
+    @property
+    def warnings(self) -> Tuple[str, ...]:
+        """Return what the loader ignored or replaced in the description (URDFWarning texts)."""
+        return self._warnings
+
+    @property
     def total_mass(self) -> float:
         """Return the mass [kg] of all that moves (a payload on a moving tip included)."""
         return float(self._G[:, 3, 3].sum()) if len(self._G) else 0.0
@@ -245,14 +392,15 @@ class RobotModel:
                 + (f' (+{mimics} mimic)' if mimics else '')
                 + f", base '{self._base_link}', tip '{self._tip_link or '-'}', "
                 f'moving mass {self.total_mass:.3f} kg, gravity {self._gravity.tolist()} m/s²'
-                + (f', payload {self._payload[0]:.3f} kg' if self._payload else ''))
+                + (f', payload {self._payload[0]:.3f} kg' if self._payload else '')
+                + (f', parameters {self._parameters.source}' if self._parameters else ''))
 
     def __repr__(self) -> str:
         """Return the summary line."""
         return f'<RobotModel {self.summary()}>'
 
     # ------------------------------------------------------------------ argument checks
-    def _state(self, x, name: str, batch: Optional[int] = None) -> np.ndarray:
+    def _state(self, x: ArrayLike, name: str, batch: Optional[int] = None) -> np.ndarray:
         """
         Return x as a C-contiguous writeable float64 state (see _as_real), checking its shape.
 
@@ -267,7 +415,7 @@ class RobotModel:
         want = {None: f'({n},) or (N, {n})', 0: f'({n},)'}.get(batch, f'({batch}, {n})')
         raise StateError(f'{name} has shape {arr.shape}, expected {want}')
 
-    def _wrench(self, tip_wrench, batch: int) -> np.ndarray:
+    def _wrench(self, tip_wrench: Optional[ArrayLike], batch: int) -> np.ndarray:
         if tip_wrench is None:
             return self._no_wrench if batch == 0 else self._no_wrench2
         if self._tip_link is None:
@@ -280,32 +428,43 @@ class RobotModel:
         raise StateError(f'tip_wrench has shape {w.shape}, expected (6,)'
                          + (f' or ({batch}, 6)' if batch else ''))
 
-    def _fail(self, err: Exception, what: str, **inputs) -> None:
-        """Turn a kernel's exception into one that names the argument (and batch row)."""
-        msg = str(err)
-        if msg == dyn.NONFINITE_INPUT:
+    @staticmethod
+    def _fail(err: KernelError, what: str, **inputs: np.ndarray) -> NoReturn:
+        """
+        Raise for a kernel's failure the package's exception, naming the argument (and row).
+
+        The one place where kernel failures (``kernels.status``) become StateError or
+        DynamicsError; any other KernelError (a kernel bug) is raised as it is.
+        """
+        if isinstance(err, NonFiniteInput):
             bad = []
             for key, x in inputs.items():
                 finite = np.isfinite(x)
                 if not finite.all():
-                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else []
-                    bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
+                    where = ''
+                    if x.ndim == 2:
+                        where = f' (first at row {np.flatnonzero(~finite.all(axis=-1))[0]})'
+                    bad.append(key + where)
             raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf') from None
-        if msg == dyn.NOT_POSITIVE_DEFINITE:
+        if isinstance(err, NotPositiveDefinite):
             raise DynamicsError(f'{what}: the mass matrix is not positive definite (a joint '
                                 'moves no mass); forward dynamics has no unique answer') from None
-        if msg == dyn.NONFINITE_OUTPUT:
+        if isinstance(err, NonFiniteResult):
             raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too '
                                 'large') from None
         raise err
 
     # ------------------------------------------------------------------ dynamics
-    def inverse_dynamics(self, q, v, a, tip_wrench=None) -> np.ndarray:
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None,
+                         friction_velocity: Optional[ArrayLike] = None) -> np.ndarray:
         """
-        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip by the recursive Newton–Euler method.
+        Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip (+ joint terms) by Newton–Euler.
 
         ``tip_wrench`` is F_tip = (m [N m], f [N]): exerted by tip_link on the environment, in
-        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6).
+        tip_link coordinates, acting at the tip_link origin; (6,) or (N, 6). With model
+        parameters, τ also holds armature·a and the friction τ_f evaluated at
+        ``friction_velocity`` (shaped like v), or at ``v`` when it is None.
         """
         # The per-message path (one float64 state): no conversion, one compiled call.
         if (q.__class__ is _ND and v.__class__ is _ND and a.__class__ is _ND
@@ -315,16 +474,55 @@ class RobotModel:
             tau = np.empty(self._shape)
             try:
                 dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
-                return tau
-            except (ValueError, ArithmeticError) as err:
+            except KernelError as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
+            if self._jt is not None:
+                if friction_velocity is None:  # v was checked by the kernel
+                    if not joint_terms.add_one(self._jt, a, v, tau):
+                        self._overflow('inverse_dynamics')
+                else:
+                    self._add_joint_terms(tau, a, friction_velocity)
+            return tau
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
-        return self._rnea('inverse_dynamics', self._ctx, q, self._state(v, 'v', batch),
-                          self._state(a, 'a', batch), self._wrench(tip_wrench, batch))
+        v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
+        tau = self._rnea('inverse_dynamics', self._ctx, q, v, a, self._wrench(tip_wrench, batch))
+        if self._jt is not None:
+            if friction_velocity is None:  # v was checked by the kernel
+                add = joint_terms.add_one if batch == 0 else joint_terms.add_many
+                if not add(self._jt, a, v, tau):
+                    self._overflow('inverse_dynamics')
+            else:
+                self._add_joint_terms(tau, a, friction_velocity)
+        return tau
 
-    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v=None, a=None,
-              w=None) -> np.ndarray:
+    def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf: ArrayLike) -> None:
+        """Add armature·a + τ_f(vf) to τ (one state or a batch) in place."""
+        assert self._jt is not None  # called for models with joint terms only
+        vf = self._state(vf, 'friction_velocity', 0 if tau.ndim == 1 else tau.shape[0])
+        if not np.all(np.isfinite(vf)):
+            raise StateError('inverse_dynamics: friction_velocity contains NaN or inf')
+        add = joint_terms.add_one if tau.ndim == 1 else joint_terms.add_many
+        if not add(self._jt, a, vf, tau):
+            self._overflow('inverse_dynamics')
+
+    @classmethod
+    def _overflow(cls, what: str) -> NoReturn:
+        """Raise for a kernel that answered a non-finite result (the joint-terms kernels)."""
+        cls._fail(NonFiniteResult(), what)
+
+    def friction_torques(self, v: ArrayLike) -> np.ndarray:
+        """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""
+        v = self._state(v, 'v')
+        if not np.all(np.isfinite(v)):
+            raise StateError('friction_torques: v contains NaN or inf')
+        if self._jt is None:
+            return np.zeros(v.shape)
+        out = joint_terms.friction(self._jt, v.reshape(-1, self.nq))
+        return out.reshape(v.shape)
+
+    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v: Optional[np.ndarray] = None,
+              a: Optional[np.ndarray] = None, w: Optional[np.ndarray] = None) -> np.ndarray:
         """Run the single or batch RNEA kernel on checked arrays; None means zeros."""
         batch = q.ndim == 2
         zeros = np.zeros(q.shape) if batch else self._zeros
@@ -340,47 +538,76 @@ class RobotModel:
             tau = np.empty(self._shape)
             dyn.rnea_one(self._fb, ctx, q, v, a, w, tau)
             return tau
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, what, q=q, v=v, a=a, tip_wrench=w)
 
-    def gravity_torques(self, q) -> np.ndarray:
+    def gravity_torques(self, q: ArrayLike) -> np.ndarray:
         """Return g(q) [N m | N], the torques that hold the robot still against gravity."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         return self._rnea('gravity_torques', self._ctx_gravity, q)
 
-    def coriolis_torques(self, q, v) -> np.ndarray:
+    def coriolis_torques(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Return c(q, v) = τ(q, v, 0) − g(q), the velocity-product (Coriolis) terms."""
         q = self._state(q, 'q')
         v = self._state(v, 'v', 0 if q.ndim == 1 else q.shape[0])
         return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
 
-    def mass_matrix(self, q) -> np.ndarray:
-        """Return the joint-space mass matrix M(q), (n, n) or (N, n, n), by composite bodies."""
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
+        """Return the joint-space mass matrix M(q) (+ diag(armature)), (n, n) or (N, n, n)."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         try:
             if q.ndim == 2:
                 with _BATCH_LOCK:
-                    return crba.crba_many(self._fb, q)
-            return crba.crba_one(self._fb, q)
-        except (ValueError, ArithmeticError) as err:
+                    M = crba.crba_many(self._fb, q)
+            else:
+                M = crba.crba_one(self._fb, q)
+        except KernelError as err:
             self._fail(err, 'mass_matrix', q=q)
+        if self._jt is not None:
+            idx = np.arange(self.nq)
+            M[..., idx, idx] += self._jt[:, ARMATURE]
+        return M
 
-    def forward_dynamics(self, q, v, tau, tip_wrench=None) -> np.ndarray:
-        """Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation."""
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
+        """
+        Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation.
+
+        With model parameters M holds the armature and h the friction τ_f(v).
+        """
         q = self._state(q, 'q')
         batch = 0 if q.ndim == 1 else q.shape[0]
         v = self._state(v, 'v', batch)
         tau = self._state(tau, 'tau', batch)
         w = self._wrench(tip_wrench, batch)
+        if self._jt is not None:
+            return self._forward_with_joint_terms(q, v, tau, w)
         try:
             if batch:
                 with _BATCH_LOCK:
                     return crba.fd_many(self._fb, self._ctx, q, v, tau, w)
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
+
+    def _forward_with_joint_terms(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                                  w: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(tau)):
+            raise StateError('forward_dynamics: tau contains NaN or inf')
+        h = self._rnea('forward_dynamics', self._ctx, q, v, None, w)
+        rhs = tau - h - self.friction_torques(v)
+        M = self.mass_matrix(q)
+        try:
+            L = np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            self._fail(NotPositiveDefinite(), 'forward_dynamics')
+        y = np.linalg.solve(L, rhs[..., None])
+        a: np.ndarray = np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
+        if not np.all(np.isfinite(a)):
+            self._overflow('forward_dynamics')
+        return a
 
     def regressor(self, q, v, a) -> np.ndarray:
         """
@@ -402,7 +629,7 @@ class RobotModel:
                 with _BATCH_LOCK:
                     return reg.regressor_many(rb, acc0, q, v, a)
             return reg.regressor_one(rb, acc0, q, v, a, len(self._joint_names))
-        except ValueError as err:
+        except KernelError as err:
             self._fail(err, 'regressor', q=q, v=v, a=a)
 
     def inertial_parameters(self) -> np.ndarray:
@@ -427,6 +654,10 @@ class RobotModel:
         self.inverse_dynamics(big, big, big)
         self.mass_matrix(q)
         self.mass_matrix(Q)
+        jt = np.zeros((self.nq, N_TERMS))
+        joint_terms.add_one(jt, q, q, np.zeros(self._shape))
+        joint_terms.add_many(jt, Q, Q, np.zeros(Q.shape))
+        joint_terms.friction(jt, Q)
         for args in ((q, q, q), (Q, Q, Q)):
             try:
                 self.forward_dynamics(*args)
@@ -449,11 +680,13 @@ class RobotModel:
         if body < 0:
             return np.broadcast_to(T_body_link, (q.shape[0], 4, 4))
         if q.shape[0] == 1:  # the node's per-message case: no thread pool
-            return (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            pose: np.ndarray = (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            return pose
         with _BATCH_LOCK:
-            return dyn.fk_many(self._fb, q, body) @ T_body_link
+            poses: np.ndarray = dyn.fk_many(self._fb, q, body) @ T_body_link
+            return poses
 
-    def frame_transform(self, q, link: str) -> np.ndarray:
+    def frame_transform(self, q: ArrayLike, link: str) -> np.ndarray:
         """Return T_base_link (4x4) at the joint positions q (n,): link pose in the base frame."""
         self._frame(link)
         q = self._state(q, 'q', 0)
@@ -461,7 +694,7 @@ class RobotModel:
             raise StateError('frame_transform: q contains NaN or inf')
         return np.array(self._poses(q[None, :], link)[0])
 
-    def wrench_to_tip(self, q, wrench, frame: str) -> np.ndarray:
+    def wrench_to_tip(self, q: ArrayLike, wrench: ArrayLike, frame: str) -> np.ndarray:
         """
         Re-express a wrench (m, f) given in link ``frame`` (at its origin) in the tip frame.
 

@@ -18,7 +18,7 @@ node samples one stamp at a time, the bag check whole arrays of stamps; both use
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Optional, Sequence, Union
+from typing import NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -155,12 +155,12 @@ def _coefficients(t: np.ndarray, p: Optional[np.ndarray], v: Optional[np.ndarray
     return 'quintic', c
 
 
-def _first(traj: Trajectory, shape: tuple) -> Sample:
+def _first(traj: Trajectory, shape: Tuple[int, ...]) -> Sample:
     """Return the first point, held (before the start, or a one-point trajectory)."""
     zero = np.zeros(shape)
     q = None if traj.positions is None else np.broadcast_to(traj.positions[0], shape).copy()
-    v = zero.copy() if traj.velocities is None else np.broadcast_to(traj.velocities[0],
-                                                                    shape).copy()
+    v: Optional[np.ndarray] = zero.copy() if traj.velocities is None else np.broadcast_to(
+        traj.velocities[0], shape).copy()
     if traj.positions is None and traj.velocities is None:
         v = None
     a = zero.copy() if traj.accelerations is None else np.broadcast_to(traj.accelerations[0],
@@ -193,6 +193,8 @@ def _evaluate(traj: Trajectory, tau: np.ndarray) -> Sample:
            + 2.0 * c[..., 2, :]) * dt + c[..., 1, :]
     acc = ((20.0 * c[..., 5, :] * dt + 12.0 * c[..., 4, :]) * dt + 6.0 * c[..., 3, :]) * dt \
         + 2.0 * c[..., 2, :]
+    # A rule from positions: positions, hence q and v of the held first point, are given.
+    assert traj.positions is not None and q is not None and v is not None
     last = np.broadcast_to(traj.positions[-1], shape)
     ins, aft = inside[..., None], after[..., None]
     q = np.where(ins, pos, np.where(aft, last, q))

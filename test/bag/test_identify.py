@@ -89,9 +89,6 @@ def test_written_parameters_are_physically_consistent(full):
     _consistent(params)
 
 
-@pytest.mark.skipif(not hasattr(RobotModel, 'with_parameters'),
-                    reason='RobotModel.with_parameters comes with issue 10 (friction and '
-                    'armature in the kernels)')
 def test_the_file_in_the_model_gives_the_reported_torques(full, bags):
     """The node's model with the written file gives the "after" torques identify reported."""
     result, path = full

@@ -21,18 +21,9 @@ where I x = L(x) (I_xx, I_xy, I_yy, I_xz, I_yz, I_zz). The wrench goes up the tr
 This module packs its own per-body array (from RobotModel.bodies) and shares no layout with the
 RNEA kernels.
 """
+from invdyn_ros.core.kernels.jit import njit, prange
+from invdyn_ros.core.kernels.status import NonFiniteInput
 import numpy as np
-
-try:
-    from numba import njit, prange
-except ImportError:  # pragma: no cover - the interpreter runs the same source
-    prange = range
-
-    def njit(*args, **kwargs):
-        """Stand in for numba.njit: return the Python function unchanged."""
-        if len(args) == 1 and callable(args[0]) and not kwargs:
-            return args[0]
-        return lambda func: func
 
 N_PARAMS = 10
 PARAM_NAMES = ('m', 'hx', 'hy', 'hz', 'ixx', 'ixy', 'iyy', 'ixz', 'iyz', 'izz')
@@ -40,8 +31,6 @@ PARAM_NAMES = ('m', 'hx', 'hy', 'hz', 'ixx', 'ixy', 'iyy', 'ixz', 'iyz', 'izz')
 R0, P0, AX0, S0, MUL, OFF, PARENT, JTYPE, SRC = 0, 9, 12, 15, 21, 22, 23, 24, 25
 N_COL = 26
 REVOLUTE = 0
-# The same text as dynamics.NONFINITE_INPUT: RobotModel maps it to a StateError naming the input.
-NONFINITE_INPUT = 'non-finite input'
 FASTMATH = {'contract', 'reassoc', 'nsz', 'arcp'}
 CHUNKS = 64
 
@@ -231,7 +220,7 @@ def _regressor_body(rb, acc0, q, v, a, Y, R, p, V, Vd, W):
 def regressor_one(rb, acc0, q, v, a, n):
     """Return Y (n, 10 nb) for one state (n,)."""
     if not (_finite(q) and _finite(v) and _finite(a)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput('non-finite input')
     nb = rb.shape[0]
     Y = np.empty((n, N_PARAMS * nb))
     _regressor_body(rb, acc0, q, v, a, Y, np.empty((nb, 3, 3)), np.empty((nb, 3)),
@@ -243,7 +232,7 @@ def regressor_one(rb, acc0, q, v, a, n):
 def regressor_many(rb, acc0, Q, Vel, Acc):
     """Return Y (N, n, 10 nb) for a batch of states (N, n)."""
     if not (_finite(Q) and _finite(Vel) and _finite(Acc)):
-        raise ValueError(NONFINITE_INPUT)
+        raise NonFiniteInput('non-finite input')
     nb = rb.shape[0]
     N, n = Q.shape
     out = np.empty((N, n, N_PARAMS * nb))
