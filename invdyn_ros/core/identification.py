@@ -23,17 +23,18 @@ best; Hastie, Tibshirani & Friedman, "The Elements of Statistical Learning", §7
 """
 import contextlib
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from typing import Any, ContextManager, List, Optional, Sequence, Tuple
 
 from invdyn_ros.core.inertial_params import PSEUDO_BASIS
 import numpy as np
+from numpy.typing import ArrayLike
 
 GAMMAS = tuple(10.0 ** k for k in range(-2, 7))
 """The γ grid of the cross-validation (the data term counts ½ per σ-normalised sample²)."""
 _B = PSEUDO_BASIS
 
 
-def one_blas_thread():
+def one_blas_thread() -> ContextManager[Any]:
     """
     Return a context that limits BLAS to one thread (when threadpoolctl is installed).
 
@@ -45,7 +46,8 @@ def one_blas_thread():
         from threadpoolctl import threadpool_limits
     except ImportError:
         return contextlib.nullcontext()
-    return threadpool_limits(1, user_api='blas')
+    limits: ContextManager[Any] = threadpool_limits(1, user_api='blas')
+    return limits
 
 
 @dataclass
@@ -132,7 +134,7 @@ def _barrier_value(prob: Problem, x: np.ndarray, gamma: float, mu: float) -> flo
 def _objective(normal: Normal, prob: Problem, x: np.ndarray, gamma: float, mu: float) -> float:
     dx = x - prob.x_ref
     data = 0.5 * x @ normal.H @ x - normal.g @ x + 0.5 * prob.ridge @ (dx * dx)
-    return data + _barrier_value(prob, x, gamma, mu)
+    return float(data) + _barrier_value(prob, x, gamma, mu)
 
 
 def _derivatives(normal: Normal, prob: Problem, x: np.ndarray, gamma: float,
@@ -231,7 +233,8 @@ def quadratic_prior(prob: Problem, gamma: float) -> np.ndarray:
 
 def solve_quadratic(normal: Normal, K: np.ndarray, center: np.ndarray) -> np.ndarray:
     """Return argmin ½ xᵀHx − gᵀx + ½ (x − center)ᵀ K (x − center): no bounds, no barrier."""
-    return _newton_step(normal.H + K, normal.H @ center - normal.g) + center
+    x: np.ndarray = _newton_step(normal.H + K, normal.H @ center - normal.g) + center
+    return x
 
 
 @dataclass(frozen=True)
@@ -258,11 +261,13 @@ def choose_gamma(folds: Sequence[Normal], prob: Problem,
     order = np.argsort(gammas)[::-1]
     mu = 1e-5
     for fi, fold in enumerate(folds):
-        train, x = total - fold, None
+        train = total - fold
         # From the largest γ (the prior's solution) down, each solve starting at the last one.
-        for gi in order:
-            warm = {} if x is None else {'mu_start': mu, 'gamma_start': gammas[gi] * 10.0}
-            x = solve(train, prob, gammas[gi], x0=x, mu_final=mu, tol=1e-6, **warm)
+        x = solve(train, prob, gammas[order[0]], mu_final=mu, tol=1e-6)
+        errors[order[0], fi] = fold.sse(x) / max(fold.count, 1)
+        for gi in order[1:]:
+            x = solve(train, prob, gammas[gi], x0=x, mu_start=mu, mu_final=mu,
+                      gamma_start=gammas[gi] * 10.0, tol=1e-6)
             errors[gi, fi] = fold.sse(x) / max(fold.count, 1)
     mean = errors.mean(axis=1)
     se = errors.std(axis=1, ddof=1) / np.sqrt(len(folds))
@@ -328,8 +333,8 @@ def weak_directions(H: np.ndarray, limit: float) -> List[np.ndarray]:
     return [vec[:, i] for i in range(len(eig)) if eig[i] * limit ** 2 < eig[-1]]
 
 
-def friction_features(v: np.ndarray, velocity_scale) -> np.ndarray:
+def friction_features(v: ArrayLike, velocity_scale: ArrayLike) -> np.ndarray:
     """Return (…, n, 3): tanh(v / s), v, 1, the columns of Coulomb, viscous and offset."""
-    v = np.asarray(v, dtype=float)
+    vel = np.asarray(v, dtype=float)
     s = np.asarray(velocity_scale, dtype=float)
-    return np.stack([np.tanh(v / s), v, np.ones_like(v)], axis=-1)
+    return np.stack([np.tanh(vel / s), vel, np.ones_like(vel)], axis=-1)

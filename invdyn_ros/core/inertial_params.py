@@ -18,6 +18,7 @@ from invdyn_ros.core.inertia import transform_spatial_inertia
 from invdyn_ros.core.kernels.regressor import N_PARAMS, PARAM_NAMES
 from invdyn_ros.core.spatial import inv_T
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ['N_PARAMS', 'PARAM_NAMES', 'from_inertial', 'to_inertial', 'from_spatial', 'spatial',
            'pseudo_inertia', 'PSEUDO_BASIS', 'transform', 'log_det_divergence', 'padded_prior']
@@ -29,19 +30,19 @@ def _inertia_vector(inertia: np.ndarray) -> np.ndarray:
     return np.array([inertia[i, j] for i, j in _SYM])
 
 
-def _inertia_matrix(values) -> np.ndarray:
-    xx, xy, yy, xz, yz, zz = values
+def _inertia_matrix(values: ArrayLike) -> np.ndarray:
+    xx, xy, yy, xz, yz, zz = np.asarray(values, dtype=float)
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
-def from_inertial(mass: float, com, I_com) -> np.ndarray:
+def from_inertial(mass: float, com: ArrayLike, I_com: ArrayLike) -> np.ndarray:
     """Return π of a body of ``mass`` [kg] with CoM ``com`` [m] and inertia ``I_com`` about it."""
     c = np.asarray(com, dtype=float)
     I_origin = np.asarray(I_com, dtype=float) + mass * (c @ c * np.eye(3) - np.outer(c, c))
     return np.concatenate(([mass], mass * c, _inertia_vector(I_origin)))
 
 
-def to_inertial(pi) -> Tuple[float, np.ndarray, np.ndarray]:
+def to_inertial(pi: ArrayLike) -> Tuple[float, np.ndarray, np.ndarray]:
     """Return (mass [kg], com [m], I_com [kg m²] about the CoM) of π; mass must be > 0."""
     pi = np.asarray(pi, dtype=float)
     m = float(pi[0])
@@ -60,7 +61,7 @@ def from_spatial(G: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=-1)
 
 
-def spatial(pi) -> np.ndarray:
+def spatial(pi: ArrayLike) -> np.ndarray:
     """Return 𝒢 (6, 6) of π (linear in π, defined for any π, consistent or not)."""
     pi = np.asarray(pi, dtype=float)
     hx, hy, hz = pi[1:4]
@@ -73,9 +74,10 @@ def spatial(pi) -> np.ndarray:
     return G
 
 
-def pseudo_inertia(pi) -> np.ndarray:
+def pseudo_inertia(pi: ArrayLike) -> np.ndarray:
     """Return J (4, 4) = [[½ tr(I) 1 − I, h], [hᵀ, m]] of π (or (…, 4, 4) of (…, 10))."""
-    return np.tensordot(np.asarray(pi, dtype=float), PSEUDO_BASIS, axes=(-1, 0))
+    out: np.ndarray = np.tensordot(np.asarray(pi, dtype=float), PSEUDO_BASIS, axes=(-1, 0))
+    return out
 
 
 def _basis() -> np.ndarray:
@@ -121,7 +123,7 @@ def log_det_divergence(J: np.ndarray, Q: np.ndarray) -> float:
     return float(-np.linalg.slogdet(X)[1] + np.trace(X) - 4.0)
 
 
-def padded_prior(pi, spread: float = 1e-3, min_radius: float = 0.01) -> np.ndarray:
+def padded_prior(pi: ArrayLike, spread: float = 1e-3, min_radius: float = 0.01) -> np.ndarray:
     """
     Return π itself when its pseudo-inertia is ≻ 0, else π plus a small sphere that makes it so.
 
@@ -141,4 +143,5 @@ def padded_prior(pi, spread: float = 1e-3, min_radius: float = 0.01) -> np.ndarr
     r = max(min_radius, float(np.linalg.norm(c)))
     dm = spread * m
     ball = from_inertial(dm, c, 0.4 * dm * r * r * np.eye(3))
-    return pi + ball
+    padded: np.ndarray = pi + ball
+    return padded

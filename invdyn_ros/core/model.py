@@ -172,7 +172,8 @@ class RobotModel:
         self._ctx = pack_context(self._gravity, self._tip_body, self._T_tip_body)
         self._ctx_gravity = pack_context(self._gravity, -1, _IDENTITY4)
         self._ctx_inertial = pack_context(np.zeros(3), -1, _IDENTITY4)
-        self._regressor_pack = None  # packed on the first regressor() call
+        # Packed on the first regressor() call: (per-body array, base acceleration).
+        self._regressor_pack: Optional[Tuple[np.ndarray, np.ndarray]] = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -609,7 +610,7 @@ class RobotModel:
             self._overflow('forward_dynamics')
         return a
 
-    def regressor(self, q, v, a) -> np.ndarray:
+    def regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """
         Return the joint-torque regressor Y(q, v, a): τ = Y π, (n, 10 nb) or (N, n, 10 nb).
 
@@ -618,19 +619,21 @@ class RobotModel:
         inertia about the body frame's origin (the body joint's child link frame), I = I_com +
         m [c]ᵀ[c] (Pinocchio's order). Gravity is included; tip wrench, friction, armature not.
         """
-        q = self._state(q, 'q')
-        batch = 0 if q.ndim == 1 else q.shape[0]
-        v, a = self._state(v, 'v', batch), self._state(a, 'a', batch)
-        if self._regressor_pack is None:
-            self._regressor_pack = (reg.pack(self.bodies), reg.base_acceleration(self._gravity))
-        rb, acc0 = self._regressor_pack
+        Q = self._state(q, 'q')
+        batch = 0 if Q.ndim == 1 else Q.shape[0]
+        V, A = self._state(v, 'v', batch), self._state(a, 'a', batch)
+        pack = self._regressor_pack
+        if pack is None:
+            pack = self._regressor_pack = (reg.pack(self.bodies),
+                                           reg.base_acceleration(self._gravity))
+        rb, acc0 = pack
         try:
             if batch:
                 with _BATCH_LOCK:
-                    return reg.regressor_many(rb, acc0, q, v, a)
-            return reg.regressor_one(rb, acc0, q, v, a, len(self._joint_names))
+                    return reg.regressor_many(rb, acc0, Q, V, A)
+            return reg.regressor_one(rb, acc0, Q, V, A, len(self._joint_names))
         except KernelError as err:
-            self._fail(err, 'regressor', q=q, v=v, a=a)
+            self._fail(err, 'regressor', q=Q, v=V, a=A)
 
     def inertial_parameters(self) -> np.ndarray:
         """Return π (10 nb,): each body's (m, m c, I about its origin), as :meth:`regressor`."""

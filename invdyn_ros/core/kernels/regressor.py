@@ -21,7 +21,9 @@ where I x = L(x) (I_xx, I_xy, I_yy, I_xz, I_yz, I_zz). The wrench goes up the tr
 This module packs its own per-body array (from RobotModel.bodies) and shares no layout with the
 RNEA kernels.
 """
-from invdyn_ros.core.kernels.jit import njit, prange
+from typing import Any
+
+from invdyn_ros.core.kernels.jit import FloatArray, njit, prange
 from invdyn_ros.core.kernels.status import NonFiniteInput
 import numpy as np
 
@@ -35,7 +37,7 @@ FASTMATH = {'contract', 'reassoc', 'nsz', 'arcp'}
 CHUNKS = 64
 
 
-def pack(bodies) -> np.ndarray:
+def pack(bodies: Any) -> FloatArray:
     """Return the (nb, 26) float array the kernels read, from RobotModel.bodies (BodyArrays)."""
     nb = len(bodies.parent)
     rb = np.zeros((nb, N_COL))
@@ -50,7 +52,7 @@ def pack(bodies) -> np.ndarray:
     return rb
 
 
-def base_acceleration(gravity) -> np.ndarray:
+def base_acceleration(gravity: Any) -> FloatArray:
     """Return 𝒱̇₀ = (0, −g) (6,) for gravity g [m/s²] in the base frame."""
     out = np.zeros(6)
     out[3:] = -np.asarray(gravity, dtype=float)
@@ -58,7 +60,7 @@ def base_acceleration(gravity) -> np.ndarray:
 
 
 @njit(cache=True, inline='always')
-def _finite(x):
+def _finite(x: FloatArray) -> bool:
     for i in range(x.size):
         if not np.isfinite(x.flat[i]):
             return False
@@ -66,7 +68,7 @@ def _finite(x):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _transforms(rb, q, R, p):
+def _transforms(rb: FloatArray, q: FloatArray, R: FloatArray, p: FloatArray) -> None:
     """R[k], p[k] = T_{k,parent}(θ_k) = e^{−[𝒜_k]θ_k} M_{k,parent}."""
     for k in range(rb.shape[0]):
         th = rb[k, MUL] * q[int(rb[k, SRC])] + rb[k, OFF]
@@ -96,7 +98,8 @@ def _transforms(rb, q, R, p):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _twists(rb, acc0, q, v, a, R, p, V, Vd):
+def _twists(rb: FloatArray, acc0: FloatArray, q: FloatArray, v: FloatArray, a: FloatArray,
+            R: FloatArray, p: FloatArray, V: FloatArray, Vd: FloatArray) -> None:
     """Body twists V and accelerations Vd (nb, 6), as the RNEA's forward pass."""
     _transforms(rb, q, R, p)
     x = np.empty(6)
@@ -138,7 +141,7 @@ def _twists(rb, acc0, q, v, a, R, p, V, Vd):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _body_wrench_matrix(V, Vd, k, W):
+def _body_wrench_matrix(V: FloatArray, Vd: FloatArray, k: int, W: FloatArray) -> None:
     """W (6, 10) = A_k: the wrench ℱ_k = A_k π_k of body k (see the module docstring)."""
     w0, w1, w2 = V[k, 0], V[k, 1], V[k, 2]
     d0, d1, d2 = Vd[k, 0], Vd[k, 1], Vd[k, 2]
@@ -186,7 +189,9 @@ def _body_wrench_matrix(V, Vd, k, W):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _regressor_body(rb, acc0, q, v, a, Y, R, p, V, Vd, W):
+def _regressor_body(rb: FloatArray, acc0: FloatArray, q: FloatArray, v: FloatArray,
+                    a: FloatArray, Y: FloatArray, R: FloatArray, p: FloatArray, V: FloatArray,
+                    Vd: FloatArray, W: FloatArray) -> None:
     """Fill Y (n, 10 nb), zeroed here, for one state."""
     nb = rb.shape[0]
     _twists(rb, acc0, q, v, a, R, p, V, Vd)
@@ -217,7 +222,8 @@ def _regressor_body(rb, acc0, q, v, a, Y, R, p, V, Vd, W):
 
 
 @njit(cache=True)
-def regressor_one(rb, acc0, q, v, a, n):
+def regressor_one(rb: FloatArray, acc0: FloatArray, q: FloatArray, v: FloatArray,
+                  a: FloatArray, n: int) -> FloatArray:
     """Return Y (n, 10 nb) for one state (n,)."""
     if not (_finite(q) and _finite(v) and _finite(a)):
         raise NonFiniteInput('non-finite input')
@@ -229,7 +235,8 @@ def regressor_one(rb, acc0, q, v, a, n):
 
 
 @njit(cache=True, parallel=True)
-def regressor_many(rb, acc0, Q, Vel, Acc):
+def regressor_many(rb: FloatArray, acc0: FloatArray, Q: FloatArray, Vel: FloatArray,
+                   Acc: FloatArray) -> FloatArray:
     """Return Y (N, n, 10 nb) for a batch of states (N, n)."""
     if not (_finite(Q) and _finite(Vel) and _finite(Acc)):
         raise NonFiniteInput('non-finite input')
