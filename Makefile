@@ -50,6 +50,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_check.py
 	$(PY) bench/bench_fleet.py
+	$(PY) bench/bench_identify.py
 
 bags: $(STAMP)
 	$(PY) -m tools.make_bags
