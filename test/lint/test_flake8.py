@@ -2,9 +2,11 @@
 """ament_flake8 over the package, as every ament_python package runs it."""
 from pathlib import Path
 
-from ament_flake8.main import main_with_errors
+from optional import NO_LINTER
 import pytest
 
+main_with_errors = pytest.importorskip(
+    'ament_flake8.main', reason=NO_LINTER.format('ament_flake8')).main_with_errors
 ROOT = Path(__file__).resolve().parents[2]
 PATHS = ['invdyn_ros', 'test', 'bench', 'launch', 'tools', 'setup.py']
 

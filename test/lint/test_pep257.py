@@ -2,9 +2,10 @@
 """ament_pep257 over the package, as every ament_python package runs it."""
 from pathlib import Path
 
-from ament_pep257.main import main
+from optional import NO_LINTER
 import pytest
 
+main = pytest.importorskip('ament_pep257.main', reason=NO_LINTER.format('ament_pep257')).main
 ROOT = Path(__file__).resolve().parents[2]
 PATHS = ['invdyn_ros', 'test', 'bench', 'launch', 'tools', 'setup.py']
 
