@@ -39,6 +39,24 @@ def run_json(capsys, *argv) -> tuple:
     return rc, (json.loads(lines[0]) if lines else None), out.err
 
 
+def run_refused(capsys, tmp_path, *argv) -> str:
+    """
+    Run invdyn_check on bad input with --output and --plot; return stderr.
+
+    It must exit 2 and print no report, and neither output (nor a temporary file of either)
+    may appear: bad input writes nothing.
+    """
+    out_dir = tmp_path / 'refused'
+    out_dir.mkdir(exist_ok=True)
+    rc = main([*map(str, argv), '--output', str(out_dir / 'out'), '--plot',
+               str(out_dir / 'check.png')])
+    out = capsys.readouterr()
+    assert rc == 2, out.err
+    assert out.out == '', out.out
+    assert not list(out_dir.iterdir()), list(out_dir.iterdir())
+    return out.err
+
+
 @pytest.mark.parametrize('storage,accel_type', [
     ('mcap', 'trajectory'), ('mcap', 'joint_state'), ('sqlite3', 'trajectory'),
     ('ros1', 'trajectory'), ('ros1', 'joint_state')])
@@ -133,11 +151,13 @@ def test_corrupt_and_missing_bags(tmp_path, capsys, arm, traj):
     """Garbage, missing paths and truncated sqlite3 files exit 2 with a message naming them."""
     rc, _, err = run_json(capsys, tmp_path / 'nope')
     assert rc == 2 and 'no such file' in err
+    assert 'no such file' in run_refused(capsys, tmp_path, tmp_path / 'nope')
     garbage = tmp_path / 'garbage'
     shutil.copytree(make_bag(tmp_path / 'g', arm, traj, xml=ARM), garbage)
     (garbage / 'g.mcap').write_bytes(np.random.default_rng(0).bytes(50000))
     rc, _, err = run_json(capsys, garbage)
     assert rc == 2 and str(garbage) in err
+    assert str(garbage) in run_refused(capsys, tmp_path, garbage)
     sq = make_bag(tmp_path / 'sq', arm, traj, xml=ARM, storage='sqlite3')
     db = next(sq.glob('*.db3'))
     db.write_bytes(db.read_bytes()[:len(db.read_bytes()) // 3])
@@ -160,6 +180,11 @@ def test_missing_topic_and_wrong_joint_names(tmp_path, capsys, arm, traj):
     nodesc = make_bag(tmp_path / 'nodesc', arm, traj)
     rc, _, err = run_json(capsys, nodesc)
     assert rc == 2 and '/robot_description' in err and '--urdf' in err
+    # The same refusals in table mode, asked to write a bag and a plot: nothing is written.
+    assert '/other' in run_refused(capsys, tmp_path, path, '--joint-states-topic', '/other')
+    assert '/missing' in run_refused(capsys, tmp_path, path, '--reference-topic', '/missing')
+    assert 'do not match the URDF' in run_refused(capsys, tmp_path, bad)
+    assert '--urdf' in run_refused(capsys, tmp_path, nodesc)
 
 
 def test_never_imports_rclpy(tmp_path, arm, traj):
@@ -291,6 +316,8 @@ def test_topic_of_the_wrong_type_is_refused(tmp_path, capsys, arm, traj, option,
     rc, report, err = run_json(capsys, path, option, topic, '--tip-link', 'tool0')
     assert rc == 2 and report is None
     assert option in err and topic in err and 'carries' in err
+    err = run_refused(capsys, tmp_path, path, option, topic, '--tip-link', 'tool0')
+    assert option in err and topic in err
 
 
 def test_output_of_an_output_replaces_the_computed_topic(tmp_path, capsys, arm, traj):
@@ -307,7 +334,10 @@ def test_unwritable_output_and_plot_exit_2(tmp_path, capsys, arm, traj):
     path = tmp_path / 'arm'
     make_bag(path, arm, traj, xml=ARM)
     (tmp_path / 'file').write_text('x')  # a path under a regular file: unwritable, even as root
+    before = sorted(tmp_path.iterdir())
     rc, _, err = run_json(capsys, path, '--output', tmp_path / 'file' / 'out')
     assert rc == 2 and '--output' in err
     rc = main([str(path), '--plot', str(tmp_path / 'file' / 'p.png')])
     assert rc == 2 and '--plot' in capsys.readouterr().err
+    assert sorted(tmp_path.iterdir()) == before  # no temporary output left beside them
+    assert (tmp_path / 'file').read_text() == 'x'

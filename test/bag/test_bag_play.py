@@ -4,15 +4,19 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from bagfactory import excitation, make_bag, URDF_DIR, wrenches
 from invdyn_ros import RobotModel
 from invdyn_ros.bag.bagio import BagReader, ros2_typestore
 from invdyn_ros.cli.check import main as check_main
+from optional import NO_RCLPY
 import pytest
 from tools.procs import finish, ros_env
 
+# invdyn_play and invdyn_record are rclpy processes.
+pytest.importorskip('rclpy', reason=NO_RCLPY)
 ARM = (URDF_DIR / 'arm7.urdf').read_text()
 TOPICS = ['/joint_states', '/desired_accelerations', '/tip_wrench', '/robot_description']
 
@@ -123,9 +127,52 @@ def test_loop_until_signal(tmp_path, arm_bags):
     assert 'stopped:' in perr
 
 
-def test_bad_bags_exit_2(tmp_path, arm_bags):
-    """A missing bag or topic: exit 2 naming it, without hanging."""
-    rc, _, err = finish(tool('play', tmp_path / 'missing'))
-    assert rc == 2 and 'missing' in err
-    rc, _, err = finish(tool('play', arm_bags['mcap'], '--topics', '/nope'))
-    assert rc == 2 and '/nope' in err and '/joint_states' in err
+class Listener:
+    """An in-process node subscribed to the bag's topics, counting what arrives on each."""
+
+    def __init__(self, context) -> None:
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
+        from trajectory_msgs.msg import JointTrajectory
+        import rclpy
+        self.node = rclpy.create_node('invdyn_play_listener', context=context)
+        self.heard = dict.fromkeys(TOPICS, 0)
+        types = {'/joint_states': JointState, '/desired_accelerations': JointTrajectory,
+                 '/tip_wrench': WrenchStamped, '/robot_description': String}
+        for topic, kind in types.items():
+            self.node.create_subscription(kind, topic, lambda _msg, t=topic: self._hear(t), 10)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def _hear(self, topic: str) -> None:
+        self.heard[topic] += 1
+
+    def close(self) -> None:
+        """Stop spinning and destroy the node."""
+        self.executor.shutdown()
+        self.thread.join(timeout=5.0)
+        self.node.destroy_node()
+
+
+def test_bad_bags_exit_2(tmp_path, arm_bags, ros_context):
+    """
+    A missing bag or topic: exit 2 naming it, without hanging, and nothing is published.
+
+    The player is told to wait for subscribers, so had it published anything the listener
+    (subscribed before it starts) would have heard it.
+    """
+    listener = Listener(ros_context)
+    try:
+        rc, _, err = finish(tool('play', tmp_path / 'missing', '--wait-for-subscribers', 20))
+        assert rc == 2 and 'missing' in err
+        rc, _, err = finish(tool('play', arm_bags['mcap'], '--topics', '/joint_states',
+                                 '/robot_description', '/nope', '--wait-for-subscribers', 20))
+        assert rc == 2 and '/nope' in err and '/joint_states' in err
+        time.sleep(0.5)  # not a timing assertion: a late message would have arrived by now
+        assert listener.heard == dict.fromkeys(TOPICS, 0), listener.heard
+    finally:
+        listener.close()

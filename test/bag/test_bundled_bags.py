@@ -17,6 +17,7 @@ from invdyn_ros.bag.compare import compare, efforts, EffortSeries
 from invdyn_ros.bag.explain import judge
 from invdyn_ros.cli.check import main as check_main
 import numpy as np
+from optional import NO_RCLPY
 import pytest
 from tools.demo import first_joint_state, Probe
 from tools.procs import finish, ros_env
@@ -102,6 +103,7 @@ def test_replay_into_live_node(bag, tmp_path):
     by arrival, so a few answers are mispaired (computed with a neighbouring sample's
     acceleration or wrench, see invdyn_ros/bag/explain.py); none may be wrong.
     """
+    pytest.importorskip('rclpy', reason=NO_RCLPY)  # the node, the player and the recorder
     with BagReader(bag) as reader:
         inputs = [t for t in INPUTS[1:] if t in reader.topics]
     tip = _tip_link(bag)

@@ -44,8 +44,8 @@ def test_W_is_nilpotent_and_L_is_its_series(model):
     for _ in range(nb - 1):
         power = power @ s.W
         series += power
-    assert np.allclose(np.linalg.matrix_power(s.W, nb), 0.0)
-    assert np.allclose(s.L, series, atol=1e-12)
+    np.testing.assert_array_equal(np.linalg.matrix_power(s.W, nb), 0.0)
+    np.testing.assert_allclose(s.L, series, rtol=1e-12, atol=1e-12)
 
 
 def test_L_blocks_are_the_adjoints_between_bodies(model):
@@ -62,9 +62,10 @@ def test_L_blocks_are_the_adjoints_between_bodies(model):
         for j in range(len(parent)):
             block = s.L[6 * i:6 * i + 6, 6 * j:6 * j + 6]
             if j not in ancestors and j != i:
-                assert np.allclose(block, 0.0)
+                np.testing.assert_allclose(block, 0.0, rtol=0, atol=1e-12)
         if parent[i] >= 0:
             k = int(parent[i])
             # One step: the block is exactly 𝒲's block, and products chain along the tree.
-            assert np.allclose(s.L[6 * i:6 * i + 6, 6 * k:6 * k + 6],
-                               s.W[6 * i:6 * i + 6, 6 * k:6 * k + 6])
+            np.testing.assert_allclose(s.L[6 * i:6 * i + 6, 6 * k:6 * k + 6],
+                                       s.W[6 * i:6 * i + 6, 6 * k:6 * k + 6], rtol=1e-12,
+                                       atol=1e-12)

@@ -8,6 +8,7 @@ truncation error, not by taste. Units SI; twists/wrenches (angular, linear); the
 the wrench the tip exerts on the environment, in the tip_link frame.
 """
 from invdyn_ros import RobotModel
+from invdyn_ros.core.model import BATCH_KERNEL_MIN
 import numpy as np
 import pytest
 from tools.pin_oracle import BUNDLED, random_states, urdf_text
@@ -19,6 +20,7 @@ TIPS = {'arm7': 'tool0', 'ur6': 'tool0', 'iiwa7': 'tool0', 'hand': 'thumb_tip',
 MIDDLE = {'arm7': 'link4', 'ur6': 'forearm_link', 'iiwa7': 'iiwa_link_4', 'hand': 'thumb_base',
           'dual_arm': 'right_upper_arm'}
 N = 20
+N_WRENCH = BATCH_KERNEL_MIN + 3  # a batch this large runs the blocked SIMD kernel
 
 
 @pytest.fixture(params=BUNDLED)
@@ -123,7 +125,12 @@ def test_gravity_and_coriolis_split_of_rnea(robot):
 
 
 def test_gravity_scales_with_the_gravity_vector(robot):
-    """g(q) is linear in the gravity vector: g[g1 + g2] = g[g1] + g[g2], g[0] = 0."""
+    """
+    g(q) is linear in the gravity vector: g[g1 + g2] = g[g1] + g[g2], g[0] = 0.
+
+    This does not pin gravity's sign: a model that used −g everywhere is linear too. Only
+    Pinocchio (test_pinocchio) and the closed forms (test_seed_examples) pin the sign.
+    """
     model, xml = robot
     q, _, _ = _states(robot, 8, N)
     g1 = RobotModel.from_urdf_string(xml, gravity=(0.0, 0.0, -9.81)).gravity_torques(q)
@@ -134,7 +141,12 @@ def test_gravity_scales_with_the_gravity_vector(robot):
 
 
 def test_gravity_is_a_gradient(robot):
-    """Gravity g = ∂P/∂q for a potential P, so its Jacobian ∂g/∂q is symmetric."""
+    """
+    Gravity g = ∂P/∂q for a potential P, so its Jacobian ∂g/∂q is symmetric.
+
+    This does not pin gravity's sign: −g is the gradient of −P, just as symmetric. Only
+    Pinocchio (test_pinocchio) and the closed forms (test_seed_examples) pin the sign.
+    """
     model, _ = robot
     h = 1e-5
     for seed in (9, 10):
@@ -148,18 +160,28 @@ def test_gravity_is_a_gradient(robot):
 
 
 def test_tip_wrench_is_body_jacobian_transpose(robot):
-    """τ(F) − τ(0) = J_bᵀ F, J_b from finite differences of frame_transform(tip)."""
+    """
+    τ(F) − τ(0) = J_bᵀ F over many states, one at a time and as one (SIMD kernel) batch.
+
+    J_b comes from central differences of frame_transform(tip), i.e. the forward-kinematics
+    kernel: nothing of the RNEA's wrench path. It catches what FD∘ID = id cannot (there a wrong
+    wrench term cancels). v and a are random: the difference must not depend on them. The
+    differences err by ~h² ≈ 1e-10 relative, so 1e-7.
+    """
     model, _ = robot
     if model.tip_link is None:
         pytest.skip('no tip link for this robot')
-    rng = np.random.default_rng(11)
-    for seed in (12, 13, 14):
-        q, v, a = _states(robot, seed)
-        w = rng.normal(0.0, 5.0, 6)
-        J = _twist_columns(model, q, model.tip_link)
-        diff = model.inverse_dynamics(q, v, a, tip_wrench=w) - model.inverse_dynamics(q, v, a)
-        _close(diff, J.T @ w, 1e-7, f'seed {seed}')
-        assert np.abs(J).max() > 1e-3
+    q, v, a = _states(robot, 12, N_WRENCH)
+    w = np.random.default_rng(11).normal(0.0, 5.0, (N_WRENCH, 6))
+    J = np.array([_twist_columns(model, qk, model.tip_link) for qk in q])  # (N, 6, n)
+    assert np.abs(J).max(axis=(1, 2)).min() > 1e-3
+    expect = np.einsum('kij,ki->kj', J, w)
+    batch = model.inverse_dynamics(q, v, a, tip_wrench=w) - model.inverse_dynamics(q, v, a)
+    for k in range(N_WRENCH):
+        one = (model.inverse_dynamics(q[k], v[k], a[k], tip_wrench=w[k])
+               - model.inverse_dynamics(q[k], v[k], a[k]))
+        _close(one, expect[k], 1e-7, f'state {k}')
+        _close(batch[k], expect[k], 1e-7, f'batch state {k}')
 
 
 def test_wrench_to_tip_does_the_same_work(robot):
@@ -208,7 +230,12 @@ def test_coriolis_from_christoffel_symbols(robot):
 
 
 def test_kinetic_energy_conserved_under_gravity_compensation():
-    """With τ = g(q) the arm coasts: ½ vᵀ M v stays constant along an RK4 trajectory."""
+    """
+    With τ = g(q) the arm coasts: ½ vᵀ M v stays constant along an RK4 trajectory.
+
+    This does not pin gravity's sign: τ = g(q) cancels the model's own gravity whatever its
+    sign. Only Pinocchio (test_pinocchio) and the closed forms (test_seed_examples) pin it.
+    """
     xml = urdf_text('arm7')
     model = RobotModel.from_urdf_string(xml, gravity=GRAVITY)
     q, v, _ = random_states(np.random.default_rng(19), xml, model.joint_names)

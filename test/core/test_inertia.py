@@ -294,10 +294,24 @@ def test_check_inertia_errors(mass, inertia, words):
 
 
 def test_check_inertia_accepts_valid_and_rounded():
-    check_inertia(0.0, np.zeros((3, 3)))  # a massless link
-    check_inertia(1.0, GOOD)
-    check_inertia(1.0, GOOD + 1e-14 * np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]]))  # CAD export
-    check_inertia(1.0, np.diag([0.1, 0.1, -1e-13]))
+    """
+    Exact and CAD-rounded inertias pass; the same defects 1000x larger do not.
+
+    The tolerance is 1e-9 of the largest entry (0.25 kg m² for GOOD, 0.1 for the flat one), so
+    each accepted case has a twin just past it that must fail: the acceptance is not vacuous.
+    """
+    skew_once = np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]])
+    accepted = [(0.0, np.zeros((3, 3))),                  # a massless link
+                (1.0, GOOD),
+                (1.0, GOOD + 1e-14 * skew_once),          # CAD export: asymmetric by 1e-14
+                (1.0, np.diag([0.1, 0.1, -1e-13]))]       # a flat body, rounded below zero
+    for mass, inertia in accepted:
+        assert check_inertia(mass, inertia) is None
+    refused = [(GOOD + 1e-9 * skew_once, 'not symmetric'),
+               (np.diag([0.1, 0.1, -1e-9]), 'positive semi-definite')]
+    for inertia, words in refused:
+        with pytest.raises(InertiaError, match=words):
+            check_inertia(1.0, inertia)
 
 
 # ---------------------------------------------------------------- spatial.py algebra

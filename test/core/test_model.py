@@ -37,7 +37,7 @@ def test_api_shapes(arm):
     assert arm.mass_matrix(q).shape == (n, n) and arm.mass_matrix(Q).shape == (4, n, n)
     assert arm.forward_dynamics(Q, Q, Q).shape == (4, n)
     # Plain lists are accepted like arrays.
-    assert np.allclose(arm.gravity_torques(list(q)), arm.gravity_torques(q))
+    np.testing.assert_array_equal(arm.gravity_torques(list(q)), arm.gravity_torques(q))
 
 
 @pytest.mark.parametrize('bad', [
@@ -95,14 +95,17 @@ def test_payload_equals_a_fixed_link_in_the_urdf(arm):
     reference = RobotModel.from_urdf_string(_payload_urdf(*PAYLOAD), tip_link='tool0')
     rng = np.random.default_rng(11)
     q, v, a = rng.uniform(-2, 2, size=(3, 10, 7))
-    assert np.allclose(loaded.inverse_dynamics(q, v, a), reference.inverse_dynamics(q, v, a),
-                       rtol=1e-12, atol=1e-10)
-    assert np.allclose(loaded.mass_matrix(q), reference.mass_matrix(q), atol=1e-12)
+    # Two routes to the same numbers (moved in the model vs lumped by the loader): round-off.
+    np.testing.assert_allclose(loaded.inverse_dynamics(q, v, a),
+                               reference.inverse_dynamics(q, v, a), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(loaded.mass_matrix(q), reference.mass_matrix(q), rtol=1e-12,
+                               atol=1e-12)
     assert loaded.total_mass == pytest.approx(arm.total_mass + PAYLOAD[0])
     assert loaded.payload[0] == PAYLOAD[0] and arm.payload is None
     # A new payload replaces the old one instead of adding to it; the original is untouched.
     twice = loaded.with_payload(*PAYLOAD)
-    assert np.allclose(twice.inverse_dynamics(q, v, a), loaded.inverse_dynamics(q, v, a))
+    np.testing.assert_array_equal(twice.inverse_dynamics(q, v, a),
+                                  loaded.inverse_dynamics(q, v, a))
     assert not np.allclose(arm.inverse_dynamics(q, v, a), loaded.inverse_dynamics(q, v, a))
 
 
@@ -131,16 +134,17 @@ def test_wrench_to_tip_is_the_same_physical_wrench(arm):
     R, p = T_link4_tip[:3, :3], T_link4_tip[:3, 3]
     m, f = w_link4[:3], w_link4[3:]
     expected = np.concatenate([R.T @ (m - np.cross(p, f)), R.T @ f])
-    assert np.allclose(w_tip, expected)
-    assert np.allclose(arm.wrench_to_tip(q, w_link4, 'tool0'), w_link4)
+    np.testing.assert_allclose(w_tip, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(arm.wrench_to_tip(q, w_link4, 'tool0'), w_link4, rtol=1e-12,
+                               atol=1e-12)
     batch = arm.wrench_to_tip(np.tile(q, (2, 1)), np.tile(w_link4, (2, 1)), 'link4')
-    assert np.allclose(batch, [w_tip, w_tip])
+    np.testing.assert_allclose(batch, [w_tip, w_tip], rtol=1e-12, atol=1e-12)
     with pytest.raises(StateError, match="unknown link 'nowhere'"):
         arm.wrench_to_tip(q, w_link4, 'nowhere')
 
 
 def test_base_fixed_frames_and_summary(arm):
-    assert np.allclose(arm.frame_transform(np.zeros(7), arm.base_link), np.eye(4))
+    np.testing.assert_array_equal(arm.frame_transform(np.zeros(7), arm.base_link), np.eye(4))
     assert arm.base_link == 'link0' and arm.tip_link == 'tool0'
     text = arm.summary()
     assert '7 joints' in text and "tip 'tool0'" in text and 'kg' in text

@@ -4,9 +4,11 @@ invdyn_ros against Pinocchio on every bundled URDF, joint by joint (mapped by na
 
 Relative errors are |ours - pin| / max(1, |pin|) <= 1e-9, per state, in SI units. Gravity is
 tilted (expressed in the base_link frame) so that no axis is special; wrenches are (m, f) in
-the tip_link frame, exerted by the tip on the environment.
+the tip_link frame, exerted by the tip on the environment. Batches hold more states than
+BATCH_KERNEL_MIN, so the blocked SIMD kernel (not only the per-sample one) meets Pinocchio.
 """
 from invdyn_ros import RobotModel
+from invdyn_ros.core.model import BATCH_KERNEL_MIN
 import numpy as np
 import pytest
 from tools.pin_oracle import (
@@ -16,7 +18,8 @@ from tools.pin_oracle import (
 
 TOL = 1e-9
 GRAVITY = (0.0, 4.9, -8.5)
-N_BATCH = 50
+N_BATCH = BATCH_KERNEL_MIN + 3
+N_SMALL = 5  # below BATCH_KERNEL_MIN: the per-sample batch kernel
 
 # The default tip for each bundled robot (any other bundled file is checked without a tip).
 DEFAULT_TIP = {'arm7': 'tool0', 'ur6': 'tool0', 'iiwa7': 'tool0', 'hand': 'f1_tip',
@@ -92,13 +95,14 @@ def test_inverse_dynamics_single(pair):
                          oracle.inverse_dynamics(q, v, a, tip, w), TOL, f'tau(F) seed {seed}')
 
 
-def test_inverse_dynamics_batch(pair):
+@pytest.mark.parametrize('size', [N_SMALL, N_BATCH])
+def test_inverse_dynamics_batch(pair, size):
     model, oracle, xml, tip = pair
-    q, v, a = _states(xml, model, 7, N_BATCH)
+    q, v, a = _states(xml, model, 7, size)
     assert_close(model.inverse_dynamics(q, v, a), oracle.inverse_dynamics(q, v, a), TOL,
                  'tau batch', batch=True)
     if tip is not None:
-        w = _wrench(8, N_BATCH)
+        w = _wrench(8, size)
         assert_close(model.inverse_dynamics(q, v, a, tip_wrench=w),
                      oracle.inverse_dynamics(q, v, a, tip, w), TOL, 'tau(F) batch', batch=True)
         w1 = _wrench(9)

@@ -9,8 +9,10 @@ the environment, in the tip frame (team contract).
 """
 from invdyn_ros import RobotModel
 from invdyn_ros.core.inertia import (
-    box_inertia, compound, cylinder_inertia, principal_axes, spatial_inertia_at, steiner,
+    box_inertia, compound, cylinder_inertia, principal_axes, spatial_inertia,
+    spatial_inertia_at, steiner,
 )
+from invdyn_ros.core.spatial import ad
 import numpy as np
 import pytest
 
@@ -379,16 +381,25 @@ R_BP = _rot(2, BODY_RPY[2]) @ _rot(1, BODY_RPY[1]) @ _rot(0, BODY_RPY[0])
 
 
 def test_euler_equations_in_principal_axes():
+    """
+    The package's rigid-body wrench 𝒢𝒱̇ − [ad_𝒱]ᵀ𝒢𝒱 of a spinning body is Euler's equations.
+
+    𝒢 about the CoM and 𝒱 = (ω, 0): the moment is I ω̇ + ω × I ω and the force zero; in the
+    principal frame of principal_axes it is the notes' component form.
+    """
     I_b = R_BP @ np.diag(BODY_MOMENTS) @ R_BP.T
     moments, R = principal_axes(I_b)
     np.testing.assert_allclose(moments, BODY_MOMENTS, rtol=1e-12)
     np.testing.assert_allclose(R @ np.diag(moments) @ R.T, I_b, rtol=0, atol=1e-15)
     assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
+    G = spatial_inertia(3.0, I_b)
     rng = np.random.default_rng(41)
     for _ in range(10):
         w, wd = rng.normal(0.0, 3.0, 3), rng.normal(0.0, 5.0, 3)
-        m_b = I_b @ wd + np.cross(w, I_b @ w)
-        np.testing.assert_allclose(R.T @ m_b, _euler_components(moments, R.T @ w, R.T @ wd),
+        V, Vd = np.concatenate([w, np.zeros(3)]), np.concatenate([wd, np.zeros(3)])
+        F = G @ Vd - ad(V).T @ G @ V
+        np.testing.assert_allclose(F[3:], 0.0, atol=1e-14)
+        np.testing.assert_allclose(R.T @ F[:3], _euler_components(moments, R.T @ w, R.T @ wd),
                                    rtol=1e-12, atol=1e-14)
 
 

@@ -236,11 +236,9 @@ def test_entity_of_an_unread_external_dtd_does_not_vanish(tmp_path):
     path, marker = _secret(tmp_path)
     (tmp_path / 'robot.dtd').write_text(f'<!ENTITY x "{marker}">')
     doctype = f'<!DOCTYPE robot SYSTEM "file://{tmp_path / "robot.dtd"}">'
-    with pytest.raises(URDFError) as info:
-        model = RobotModel.from_urdf_string(_robot(doctype=doctype, name='arm&x;'))
-        assert marker not in model.robot_name  # the DTD was not read ...
-        assert model.robot_name == 'arm'       # ... and the reference vanished silently
-    assert marker not in str(info.value)
+    # Neither loading 'arm' (the reference dropped) nor the marker (the DTD read) is allowed.
+    err = _raises(_robot(doctype=doctype, name='arm&x;'), 'robot.dtd')
+    assert marker not in str(err)
 
 
 def test_billion_laughs_fails_fast():
@@ -273,11 +271,9 @@ def test_declared_encoding_of_a_text_string():
     """A str is already decoded: its XML declaration must not re-decode (mangle) the names."""
     xml = ('<?xml version="1.0" encoding="ISO-8859-1"?>'
            + ARM.replace('"elbow"', '"coude_\u00e9"'))
-    try:
-        model = RobotModel.from_urdf_string(xml)
-    except URDFError:
-        return  # refusing the ambiguous document is fine
+    model = RobotModel.from_urdf_string(xml)
     assert model.joint_names == ('shoulder', 'coude_\u00e9', 'slide')
+    _same_dynamics(model, RobotModel.from_urdf_string(ARM.replace('"elbow"', '"coude_\u00e9"')))
 
 
 # ---------------------------------------------------------------- massless links

@@ -2,9 +2,11 @@
 """invdyn_node in-process over real DDS: every kind of bad input is refused, counted, survived."""
 from diagnostic_msgs.msg import DiagnosticStatus
 from invdyn_ros import RobotModel
+from invdyn_ros.live.feedforward import MAX_WRENCH
 from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory, wrench_msg
 import numpy as np
 import pytest
+from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory
 
 
@@ -97,9 +99,9 @@ def test_bad_accelerations(arm, model, case):
 BAD_WRENCHES = {
     'nan': ('nonfinite', wrench_msg([0, 0, float('nan'), 1, 2, 3])),
     'unknown_frame': ('unknown_frame', wrench_msg([0, 0, 0, 1, 2, 3], 'world_frame')),
-    # Finite, but its re-expression at the tip would overflow: the wrench's fault, not the
-    # joint states' that follow.
-    'huge_in_base': ('overflow', wrench_msg([-1.7e308] * 6, 'link0')),
+    # Refused on arrival by the input bound, before any re-expression (for that path see
+    # test_wrench_whose_re_expression_overflows).
+    'beyond_bound': ('overflow', wrench_msg([0, 0, 0, 1, 2 * MAX_WRENCH, 3], 'link0')),
 }
 
 
@@ -109,6 +111,43 @@ def test_bad_wrench(arm, model, case):
     arm.refused(lambda: arm.pub_wrench.publish(msg), f'tip_wrench/{key}', NAMES, Q)
     good = arm.answers[max(arm.answers)]
     np.testing.assert_allclose(good.effort, model.gravity_torques(Q), atol=1e-12)
+
+
+def test_wrench_whose_re_expression_overflows(module_context, capfd):
+    """
+    A wrench within the input bound whose re-expression at the tip is not finite.
+
+    With |components| <= MAX_WRENCH, (Rᵀ(m − p × f), Rᵀf) stays finite on a robot of revolute
+    joints: |p| is bounded by its link offsets (each <= 1e6 m in a URDF that loads). A prismatic
+    joint between the wrench's frame and the tip makes |p| its joint position, and a JointState
+    position has no bound but being finite: the hand's thumb slide at 1e300 m puts thumb_tip
+    1e300 m from the palm and p × f overflows. The wrench is accepted on arrival; the joint
+    state that meets it is refused under tip_wrench/overflow (the wrench's fault, as the node
+    says) and not answered, and the next sane state is answered with the wrench.
+    """
+    hand = urdf_text('hand')
+    model = RobotModel.from_urdf_string(hand, tip_link='thumb_tip')
+    names = list(model.joint_names)
+    q = [0.2, -0.3, 0.4, 0.5, 0.01, 0.3, 0.6]
+    w = [0.0, 0.0, 0.0, MAX_WRENCH, -MAX_WRENCH, MAX_WRENCH]  # at the bound, not beyond
+    h = Harness(module_context, overrides(robot_description=hand, tip_link='thumb_tip'))
+    try:
+        accepted = h.node.activity.counts['tip_wrench']
+        h.pub_wrench.publish(wrench_msg(w, 'palm'))
+        h.wait(lambda: h.node.activity.counts['tip_wrench'] > accepted, 'the wrench accepted')
+        assert h.node.activity.rejected == {}
+        far = list(q)
+        far[names.index('thumb_slide_joint')] = 1e300
+        h.refused(lambda: h.send_state(names, far), 'tip_wrench/overflow', names, q)
+        assert set(h.node.activity.rejected) == {'tip_wrench/overflow'}
+        good = h.answers[max(h.answers)]
+        expected = model.inverse_dynamics(q, np.zeros(7), np.zeros(7),
+                                          model.wrench_to_tip(q, w, 'palm'))
+        assert np.abs(expected).max() > 1e6  # the wrench is in the answer
+        np.testing.assert_allclose(good.effort, expected, rtol=1e-12, atol=0)
+    finally:
+        h.close()
+    assert 're-expressed at the tip is not finite' in capfd.readouterr().err
 
 
 def test_nan_acceleration_of_a_non_model_joint_is_ignored(arm, model):

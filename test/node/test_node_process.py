@@ -195,17 +195,29 @@ BAD_STARTS = {
 
 
 @pytest.mark.parametrize('case', sorted(BAD_STARTS))
-def test_bad_start_exits_nonzero_naming_the_culprit(tmp_path, case):
+def test_bad_start_exits_nonzero_naming_the_culprit(ros_context, tmp_path, case):
+    """The node refuses to start, names why, and answers none of the states sent meanwhile."""
     values, culprit = BAD_STARTS[case]
-    proc = start(f'/proc{os.getpid()}_bad', params_file(tmp_path / 'bad.yaml', **values))
+    ns = f'/proc{os.getpid()}_bad_{case}'
+    peer = Peer(ros_context, ns)
+    proc = start(ns, params_file(tmp_path / 'bad.yaml', **values))
+    deadline = time.monotonic() + START_TIMEOUT
     try:
-        out, err = proc.communicate(timeout=START_TIMEOUT)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        pytest.fail(f'{case}: the node kept running: {proc.communicate()}')
+        while True:
+            peer.pub.publish(JointState(name=NAMES, position=Q))
+            try:
+                out, err = proc.communicate(timeout=0.05)  # retrying loses no output
+                break
+            except subprocess.TimeoutExpired:
+                if time.monotonic() > deadline:
+                    proc.kill()
+                    pytest.fail(f'{case}: the node kept running: {proc.communicate()}')
+    finally:
+        peer.close()
     assert proc.returncode != 0
     assert culprit in err, err
     assert 'Traceback' not in err, err
+    assert not peer.answers, f'{case}: a node that failed to start published torques'
 
 
 def test_launch_file_compiles_and_names_the_config():

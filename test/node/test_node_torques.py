@@ -1,8 +1,10 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """invdyn_node in-process over real DDS: its torques against the core and against Pinocchio."""
+import time
+
 from diagnostic_msgs.msg import DiagnosticStatus
 from invdyn_ros import RobotModel
-from node_harness import ARM, Harness, overrides, trajectory, wrench_msg
+from node_harness import ARM, Harness, overrides, Q, trajectory, wrench_msg
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -160,27 +162,63 @@ def test_effort_command_topic_in_joints_order(module_context, model):
         h.close()
 
 
-def test_diagnostics(arm, model):
-    arm.torques(model.joint_names, np.zeros(7))
-    arm.send_state(['joint1'], [0.0])  # refused: model joints missing
-    # Fully qualified, so that two robots' nodes in two namespaces are two statuses.
-    name = f'{arm.namespace}/inverse_dynamics: feed-forward torques'
+def _statuses(h: Harness, name: str) -> list:
+    """Return (stamp [s], level, message, values) of each status ``name`` received so far."""
+    with h.cond:
+        diags = list(h.diagnostics)
+    return [(d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec, st.level, st.message,
+             {kv.key: kv.value for kv in st.values})
+            for d in diags for st in d.status if st.name == name]
 
-    def seen():
-        for diag in arm.diagnostics:
-            for status in diag.status:
-                values = {kv.key: kv.value for kv in status.values}
-                if status.name == name and 'rejected joint_states/missing_joint' in values:
-                    return status.level, values
-        return None
-    arm.wait(lambda: seen() is not None, 'diagnostics counting the refusal', timeout=4.0)
-    level, values = seen()
-    for key in ('joint_states rate [Hz]', 'feedforward_torques rate [Hz]',
-                'desired_accelerations rate [Hz]', 'tip_wrench rate [Hz]',
-                'joint_states age [s]', 'tip_wrench age [s]', 'rejected total'):
-        assert key in values, key
-    assert "robot 'arm7': 7 joints" in values['model']
+
+def test_diagnostics(module_context, model):
+    """
+    The /diagnostics status's values, from a node of its own with a known history.
+
+    After a first status (no joint states yet), N states are answered and one is refused.
+    Rates [Hz] times the time between statuses sum to the messages sent (refused ones count
+    for joint_states); the refusal is counted under its reason; inputs never received are
+    'never'; the joint_states age is at most the time since the last state was sent.
+    """
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP))
+    # Fully qualified, so that two robots' nodes in two namespaces are two statuses.
+    name = f'{h.namespace}/inverse_dynamics: feed-forward torques'
+    try:
+        h.wait(lambda: _statuses(h, name), 'a first status', timeout=4.0)
+        _, level, message, values = _statuses(h, name)[0]
+        assert (level, message) == (DiagnosticStatus.WARN, 'no joint_states in the last second')
+        assert values['joint_states age [s]'] == 'never'
+        assert values['rejected total'] == '0'
+        n = 20
+        for _ in range(n):
+            h.torques(model.joint_names, Q)
+        h.send_state(['joint1'], [0.0])  # refused: model joints missing
+        sent = time.monotonic()
+        h.wait(lambda: any(st[3]['rejected total'] == '1' for st in _statuses(h, name)),
+               'diagnostics counting the refusal', timeout=4.0)
+        seen = time.monotonic()
+    finally:
+        h.close()
+    statuses = _statuses(h, name)
+    last = next(i for i, st in enumerate(statuses) if st[3]['rejected total'] == '1')
+    stamp, level, message, values = statuses[last]
+    assert (level, message) == (DiagnosticStatus.WARN, '1 messages refused')
+    assert values['rejected joint_states/missing_joint'] == '1'
+    assert not [k for k in values if k.startswith('rejected ') and k != 'rejected total'
+                and k != 'rejected joint_states/missing_joint']
+    assert values['model'] == model.summary()
     assert values['joints'] == ', '.join(model.joint_names)
-    assert int(values['rejected joint_states/missing_joint']) >= 1
-    # The first status that counts a refusal is a warning.
-    assert level == DiagnosticStatus.WARN
+    assert values['desired_accelerations age [s]'] == 'never'
+    assert values['tip_wrench age [s]'] == 'never'
+    assert 0.0 <= float(values['joint_states age [s]']) <= seen - sent
+    # Σ rate · Δt over the statuses after the first (before it nothing was sent); the rates
+    # are printed to 0.1 Hz, so each term is within 0.05 messages (+ stamp jitter).
+    sums = dict.fromkeys(('joint_states', 'feedforward_torques', 'desired_accelerations',
+                          'tip_wrench'), 0.0)
+    for (t0, *_), (t1, _, _, vals) in zip(statuses[:last], statuses[1:last + 1]):
+        for topic in sums:
+            sums[topic] += float(vals[f'{topic} rate [Hz]']) * (t1 - t0)
+    tol = 0.1 * last + 0.5
+    assert abs(sums['joint_states'] - (n + 1)) <= tol, sums
+    assert abs(sums['feedforward_torques'] - n) <= tol, sums
+    assert sums['desired_accelerations'] == sums['tip_wrench'] == 0.0, sums
