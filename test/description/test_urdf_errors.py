@@ -367,6 +367,15 @@ def test_tip_link_on_a_fixed_joint():
                                on_base.inverse_dynamics(q, v, a), rtol=0, atol=0)
 
 
+def test_joint_axes_need_not_be_unit_vectors():
+    """An axis is a direction: (0, 1.2, 1.6) is (0, 0.6, 0.8), for revolute and prismatic."""
+    scaled = _edit('<axis xyz="0 0.6 0.8"/>', '<axis xyz="0 1.2 1.6"/>')     # elbow
+    scaled = _edit('<axis xyz="1 0 0"/>', '<axis xyz="0.25 0 0"/>', scaled)  # slide
+    _same_dynamics(RobotModel.from_urdf_string(scaled, tip_link='tool'),
+                   RobotModel.from_urdf_string(ARM, tip_link='tool'),
+                   tip_wrench=[0.1, -0.2, 0.3, 4.0, -5.0, 6.0])
+
+
 def test_ceiling_mount_negates_gravity_torques():
     floor = RobotModel.from_urdf_string(ARM)
     ceiling = RobotModel.from_urdf_string(ARM, gravity=(0.0, 0.0, 9.81))
