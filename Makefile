@@ -12,7 +12,7 @@ NUMPY1_VENV ?= .venv-numpy1
 NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
 	test/bag/test_bag_check.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
+.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint mutate clean
 
 venv: $(STAMP)
 
@@ -54,6 +54,11 @@ bags: $(STAMP)
 
 lint: $(STAMP)
 	$(PY) -m pytest -q test/test_flake8.py test/test_pep257.py
+
+# Source mutations one at a time (tools/mutate.py, on a temporary copy of the tree) against
+# the core and description tests; fails unless every one is killed. Not part of `make test`.
+mutate: $(STAMP)
+	$(PY) -m tools.mutate
 
 clean:
 	rm -rf build install log .pytest_cache
