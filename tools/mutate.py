@@ -33,7 +33,8 @@ TEST_DIRS = ('test/core', 'test/description')
 # The oracles (Pinocchio, closed forms, identities) run first, so that the test named as a
 # mutation's killer is the strongest that sees it; the rest of TEST_DIRS follows.
 ORACLES_FIRST = ('test/core/test_pinocchio.py', 'test/core/test_seed_examples.py',
-                 'test/core/test_identities.py', 'test/description/test_mimic_chains.py')
+                 'test/core/test_identities.py', 'test/description/test_mimic_trees.py',
+                 'test/description/test_mimic_chains.py')
 TIMEOUT = 900.0
 """Seconds one test run may take (a compile included) before the mutation counts as killed."""
 

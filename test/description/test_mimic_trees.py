@@ -1,13 +1,16 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Mimic joints that follow other mimic joints, with multipliers ≠ 1 and offsets ≠ 0.
+Mimic chains in a tree: across branches, written out of order, with multipliers ≠ 1, offsets ≠ 0.
 
 A URDF mimic joint m states θ_m = mul_m θ_src + off_m about the joint it names, which may itself
-be a mimic joint. The loader resolves each chain to θ_m = mul q[actuated] + off; here the
-answer is checked three independent ways: against the direct relations applied joint by joint
-(a recursion written here), against Pinocchio's frame placements at configurations built from
-those relations, and against Pinocchio's dynamics through the oracle's joint-name mapping.
-Units SI; wrenches (m, f) exerted by the tip on the environment, in the tip_link frame.
+be a mimic joint. The loader resolves each chain to θ_m = mul q[actuated] + off. Where
+test_mimic_chains.py follows one chain along one branch, here a mimic follows the end of a
+chain on another branch, one is written before the joint it follows, one is continuous, and
+the checks are: the direct relations applied joint by joint (a recursion written here),
+Pinocchio's frame placements at configurations built from those relations, and Pinocchio's
+dynamics (tip wrench, forward dynamics, a batch for the SIMD kernel) through the oracle's
+joint-name mapping. Units SI; wrenches (m, f) exerted by the tip on the environment, in the
+tip_link frame.
 """
 from typing import Dict
 import xml.etree.ElementTree as ElementTree
