@@ -8,9 +8,9 @@ mass elements, and scipy.linalg.expm for the exponentials. Units SI; twists (ω,
 (m, f); T_a_b maps coordinates in {b} to {a}.
 """
 from invdyn_ros.core.inertia import (
-    box_inertia, check_inertia, compound, cylinder_inertia, ellipsoid_inertia, principal_axes,
-    rotated_inertia, spatial_inertia, spatial_inertia_at, sphere_inertia, steiner,
-    transform_spatial_inertia,
+    box_inertia, check_inertia, compound, cylinder_inertia, ellipsoid_inertia, nearest_psd,
+    principal_axes, psd_tolerance, rotated_inertia, spatial_inertia, spatial_inertia_at,
+    sphere_inertia, steiner, transform_spatial_inertia,
 )
 from invdyn_ros.core.spatial import (
     ad, adjoint, exp3, exp6, inv_T, log6, make_T, rpy_to_matrix, skew,
@@ -295,23 +295,55 @@ def test_check_inertia_errors(mass, inertia, words):
 
 def test_check_inertia_accepts_valid_and_rounded():
     """
-    Exact and CAD-rounded inertias pass; the same defects 1000x larger do not.
+    Exact and rounded inertias pass; the same defects a little larger do not.
 
-    The tolerance is 1e-9 of the largest entry (0.25 kg m² for GOOD, 0.1 for the flat one), so
-    each accepted case has a twin just past it that must fail: the acceptance is not vacuous.
+    Symmetry is kept to 1e-9 of the largest entry, positive semi-definiteness to 1e-3 of the
+    largest principal moment (psd_tolerance); each accepted case has a twin just past its
+    tolerance that must fail, so the acceptance is not vacuous.
     """
     skew_once = np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]])
     accepted = [(0.0, np.zeros((3, 3))),                  # a massless link
                 (1.0, GOOD),
                 (1.0, GOOD + 1e-14 * skew_once),          # CAD export: asymmetric by 1e-14
-                (1.0, np.diag([0.1, 0.1, -1e-13]))]       # a flat body, rounded below zero
+                (1.0, np.diag([0.1, 0.1, -1e-13])),       # a flat body, rounded below zero
+                (1.0, np.diag([0.1, 0.1, -0.99e-4]))]     # within 1e-3 of the largest moment
     for mass, inertia in accepted:
         assert check_inertia(mass, inertia) is None
     refused = [(GOOD + 1e-9 * skew_once, 'not symmetric'),
-               (np.diag([0.1, 0.1, -1e-9]), 'positive semi-definite')]
+               (np.diag([0.1, 0.1, -1.01e-4]), 'positive semi-definite')]
     for inertia, words in refused:
         with pytest.raises(InertiaError, match=words):
             check_inertia(1.0, inertia)
+    # psd=False: the caller projects instead, but a negative mass is still refused.
+    assert check_inertia(1.0, np.diag([0.1, -0.2, 0.25]), psd=False) is None
+    with pytest.raises(InertiaError, match='negative'):
+        check_inertia(-1.0, np.diag([0.1, -0.2, 0.25]), psd=False)
+
+
+def test_psd_tolerance_is_relative_with_a_floor():
+    # max(1e-3 lambda_max, 1e-7 kg m^2), lambda_max the largest principal moment.
+    R = _rotation(np.random.default_rng(3))
+    assert psd_tolerance(R @ np.diag([0.05, 0.02, 0.0]) @ R.T) == pytest.approx(5e-5, rel=1e-12)
+    assert psd_tolerance(np.diag([1e-6, 0.0, 0.0])) == 1e-7
+    assert psd_tolerance(np.zeros((3, 3))) == 1e-7
+    assert psd_tolerance(-np.eye(3)) == 1e-7
+
+
+def test_nearest_psd_sets_negative_principal_moments_to_zero():
+    rng = np.random.default_rng(4)
+    R = _rotation(rng)
+    bad = R @ np.diag([0.3, 0.1, -0.05]) @ R.T
+    fixed = nearest_psd(bad)
+    np.testing.assert_allclose(fixed, R @ np.diag([0.3, 0.1, 0.0]) @ R.T, atol=1e-15)
+    np.testing.assert_array_equal(fixed, fixed.T)
+    # Nearest in the Frobenius norm: no other PSD matrix tried is closer (distance 0.05).
+    best = np.linalg.norm(fixed - bad)
+    assert best == pytest.approx(0.05, rel=1e-12)
+    for _ in range(200):
+        A = rng.normal(0.0, 0.05, (3, 3))
+        candidate = fixed + A @ A.T * rng.uniform(0, 1)
+        assert np.linalg.norm(candidate - bad) >= best - 1e-15
+    np.testing.assert_allclose(nearest_psd(GOOD), GOOD, atol=1e-16)
 
 
 # ---------------------------------------------------------------- spatial.py algebra
