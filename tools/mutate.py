@@ -87,7 +87,16 @@ MUTATIONS = (
          'm0 = w0 - (t1 * w5 - t2 * w4)', 'm0 = w0 + (t1 * w5 - t2 * w4)'),
     _one('batch: Coriolis term of the body acceleration dropped', 'core/kernels/batch.py',
          '+ (l1 * A2 - l2 * A1 + w1 * A5 - w2 * A4) * vk + A3 * ak)', '+ A3 * ak)'),
+    # ---- core/kernels/joint_terms.py: armature and friction (models with model parameters)
+    _one('armature left out of the torque (one state)', 'core/kernels/joint_terms.py',
+         'tau[j] += jt[j, ARMATURE] * a[j] + _friction(jt, j, vf[j])',
+         'tau[j] += _friction(jt, j, vf[j])'),
+    _one('Coulomb friction sign flipped', 'core/kernels/joint_terms.py',
+         'return jt[j, COULOMB] * np.tanh(', 'return -jt[j, COULOMB] * np.tanh('),
     # ---- core/model.py
+    _one('armature left out of the mass matrix', 'core/model.py',
+         'M[..., idx, idx] += self._jt[:, joint_terms.ARMATURE]',
+         'M[..., idx, idx] += 0.0 * self._jt[:, joint_terms.ARMATURE]'),
     _one('payload inertia not moved into the tip body frame', 'core/model.py',
          'G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)',
          'G[self._tip_body] += G_tip'),
@@ -101,8 +110,7 @@ MUTATIONS = (
          'm, o = m * joint.mimic.multiplier, o + m * joint.mimic.offset',
          'm, o = joint.mimic.multiplier, o + m * joint.mimic.offset'),
     _one('inertial rotation applied transposed', 'description/urdf.py',
-         'rotated_inertia(inertial.inertia, T[:3, :3].T)',
-         'rotated_inertia(inertial.inertia, T[:3, :3])'),
+         'rotated_inertia(inertia, T[:3, :3].T)', 'rotated_inertia(inertia, T[:3, :3])'),
     _one('joint axis not normalised', 'description/urdf.py',
          "'axis': axis / np.linalg.norm(axis)", "'axis': axis"),
 )

@@ -18,7 +18,7 @@ def test_mutations_are_distinct_and_cover_the_layers():
     assert len({m.edits for m in MUTATIONS}) == len(MUTATIONS)
     paths = {m.path for m in MUTATIONS}
     assert {'core/kernels/dynamics.py', 'core/kernels/batch.py', 'core/kernels/crba.py',
-            'core/model.py', 'description/urdf.py'} <= paths
+            'core/kernels/joint_terms.py', 'core/model.py', 'description/urdf.py'} <= paths
 
 
 @pytest.mark.parametrize('mutation', MUTATIONS, ids=[m.name for m in MUTATIONS])
