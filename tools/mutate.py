@@ -52,13 +52,14 @@ def _one(name: str, path: str, old: str, new: str) -> Mutation:
 
 
 MUTATIONS = (
-    # ---- core/kernels/dynamics.py: the scalar RNEA, joint transforms (also CRBA's and FK's)
+    # ---- core/kernels: the packed context (layout.py), the scalar RNEA and joint transforms
+    # (dynamics.py, also CRBA's and FK's)
     _one('tip wrench force sign flipped', 'core/kernels/dynamics.py',
          'F[tip, 3 + c] += r0 * w[3] + r1 * w[4] + r2 * w[5]',
          'F[tip, 3 + c] -= r0 * w[3] + r1 * w[4] + r2 * w[5]'),
-    _one('gravity sign flipped', 'core/kernels/dynamics.py',
-         'ctx[3:6] = -np.asarray(gravity, dtype=float)',
-         'ctx[3:6] = np.asarray(gravity, dtype=float)'),
+    _one('gravity sign flipped', 'core/kernels/layout.py',
+         'dV0[3:] = -np.asarray(gravity, dtype=float)',
+         'dV0[3:] = np.asarray(gravity, dtype=float)'),
     _one('Coriolis term v x a_w of the body acceleration dropped', 'core/kernels/dynamics.py',
          'Vd[k, 3] += (l1 * a2 - l2 * a1 + w1 * a5 - w2 * a4) * vk + a3 * ak',
          'Vd[k, 3] += (w1 * a5 - w2 * a4) * vk + a3 * ak'),
@@ -92,11 +93,12 @@ MUTATIONS = (
          'tau[j] += jt[j, ARMATURE] * a[j] + _friction(jt, j, vf[j])',
          'tau[j] += _friction(jt, j, vf[j])'),
     _one('Coulomb friction sign flipped', 'core/kernels/joint_terms.py',
-         'return jt[j, COULOMB] * np.tanh(', 'return -jt[j, COULOMB] * np.tanh('),
+         'tau_f: float = (jt[j, COULOMB] * np.tanh(',
+         'tau_f: float = (-jt[j, COULOMB] * np.tanh('),
     # ---- core/model.py
     _one('armature left out of the mass matrix', 'core/model.py',
-         'M[..., idx, idx] += self._jt[:, joint_terms.ARMATURE]',
-         'M[..., idx, idx] += 0.0 * self._jt[:, joint_terms.ARMATURE]'),
+         'M[..., idx, idx] += self._jt[:, ARMATURE]',
+         'M[..., idx, idx] += 0.0 * self._jt[:, ARMATURE]'),
     _one('payload inertia not moved into the tip body frame', 'core/model.py',
          'G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)',
          'G[self._tip_body] += G_tip'),

@@ -5,8 +5,11 @@ RobotModel: an immutable multibody model built once, with the dynamics as method
 Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N]. The
 dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
 """
+import os
 import threading
-from typing import Any, Dict, Mapping, NamedTuple, Optional, Protocol, Sequence, Tuple, Union
+from typing import (
+    Any, Dict, List, Mapping, NamedTuple, NoReturn, Optional, Protocol, Sequence, Tuple, Union,
+)
 
 from invdyn_ros.core.inertia import (
     check_inertia, compound, rotated_inertia, spatial_inertia_at, transform_spatial_inertia,
@@ -15,9 +18,15 @@ from invdyn_ros.core.kernels import batch as batch_kernels
 from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
 from invdyn_ros.core.kernels import joint_terms
+from invdyn_ros.core.kernels.jitcache import ensure_fresh_cache
+from invdyn_ros.core.kernels.layout import ARMATURE, INV_SCALE, N_TERMS, pack_bodies, pack_context
+from invdyn_ros.core.kernels.status import (
+    KernelError, NonFiniteInput, NonFiniteResult, NotPositiveDefinite,
+)
 from invdyn_ros.core.spatial import inv_T
 from invdyn_ros.errors import DynamicsError, InertiaError, ParametersError, StateError
 import numpy as np
+from numpy.typing import ArrayLike
 
 _IDENTITY4 = np.eye(4)
 _F64 = np.dtype(np.float64)
@@ -58,19 +67,30 @@ Part = Tuple[float, np.ndarray, np.ndarray]
 class Parameters(Protocol):
     """What :meth:`RobotModel.with_parameters` reads (``invdyn_ros.ModelParameters``)."""
 
-    robot: str
-    joints: Mapping[str, Any]
-    links: Mapping[str, Any]
-    source: Optional[str]
+    @property
+    def robot(self) -> str:
+        """Return the robot name the parameters are for."""
+
+    @property
+    def joints(self) -> Mapping[str, Any]:
+        """Return each named joint's armature and friction."""
+
+    @property
+    def links(self) -> Mapping[str, Any]:
+        """Return each named link's inertial."""
+
+    @property
+    def source(self) -> Optional[str]:
+        """Return the file the parameters came from, or None."""
 
 
-def _frozen(x: np.ndarray) -> np.ndarray:
+def _frozen(x: ArrayLike) -> np.ndarray:
     x = np.array(x)
     x.setflags(write=False)
     return x
 
 
-def _as_real(x, name: str) -> np.ndarray:
+def _as_real(x: ArrayLike, name: str) -> np.ndarray:
     """
     Return x as a C-contiguous, writeable float64 array, or raise StateError naming it.
 
@@ -101,11 +121,13 @@ class RobotModel:
     """
 
     def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
-                 tip_link: Optional[str], gravity: Sequence[float],
-                 body_joints: Sequence[str], parent, jtype, src, mul, off, axis, R_home, p_home,
-                 G, link_frames: Dict[str, Tuple[int, np.ndarray]],
+                 tip_link: Optional[str], gravity: ArrayLike,
+                 body_joints: Sequence[str], parent: ArrayLike, jtype: ArrayLike,
+                 src: ArrayLike, mul: ArrayLike, off: ArrayLike, axis: ArrayLike,
+                 R_home: ArrayLike, p_home: ArrayLike, G: ArrayLike,
+                 link_frames: Dict[str, Tuple[int, np.ndarray]],
                  payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None,
-                 G_unloaded=None, parameters: Optional[Parameters] = None,
+                 G_unloaded: Optional[ArrayLike] = None, parameters: Optional[Parameters] = None,
                  joint_terms_: Optional[np.ndarray] = None,
                  link_inertials: Optional[Mapping[str, Optional[Part]]] = None,
                  warnings: Sequence[str] = ()) -> None:
@@ -116,8 +138,9 @@ class RobotModel:
         self._gravity = _frozen(np.asarray(gravity, dtype=float).reshape(3))
         self._body_joints = tuple(body_joints)
         self._link_frames = {name: (int(b), _frozen(T)) for name, (b, T) in link_frames.items()}
-        self._parts = {'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off,
-                       'axis': axis, 'R_home': R_home, 'p_home': p_home}
+        self._parts: Dict[str, Any] = {
+            'parent': parent, 'jtype': jtype, 'src': src, 'mul': mul, 'off': off, 'axis': axis,
+            'R_home': R_home, 'p_home': p_home}
         self._G = _frozen(G)
         self._G_unloaded = self._G if G_unloaded is None else _frozen(G_unloaded)
         self._payload = payload
@@ -129,9 +152,11 @@ class RobotModel:
         # never calls those kernels.
         self._jt = joint_terms_
         self._warnings = tuple(str(w) for w in warnings)
+        # Before the first kernel loads: drop cached kernels compiled from older sources.
+        ensure_fresh_cache()
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
-        self._fb = dyn.pack_bodies(G=self._G, **self._parts)
+        self._fb = pack_bodies(G=self._G, **self._parts)
         n = len(self._joint_names)
         self._shape = (n,)
         self._zeros = np.zeros(n)
@@ -143,9 +168,9 @@ class RobotModel:
             body, T_body_tip = self._link_frames[tip_link]
             self._tip_body, self._T_tip_body = body, _frozen(inv_T(T_body_tip))
         # Kernel contexts: full dynamics, gravity only (no tip), velocity products only.
-        self._ctx = dyn.pack_context(self._gravity, self._tip_body, self._T_tip_body)
-        self._ctx_gravity = dyn.pack_context(self._gravity, -1, _IDENTITY4)
-        self._ctx_inertial = dyn.pack_context(np.zeros(3), -1, _IDENTITY4)
+        self._ctx = pack_context(self._gravity, self._tip_body, self._T_tip_body)
+        self._ctx_gravity = pack_context(self._gravity, -1, _IDENTITY4)
+        self._ctx_inertial = pack_context(np.zeros(3), -1, _IDENTITY4)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -167,7 +192,7 @@ class RobotModel:
         return cls._from_urdf(xml, base_link, tip_link, gravity, urdf_dynamics, strict_inertia)
 
     @classmethod
-    def from_urdf_file(cls, path, base_link: Optional[str] = None,
+    def from_urdf_file(cls, path: Union[str, 'os.PathLike[str]'], base_link: Optional[str] = None,
                        tip_link: Optional[str] = None,
                        gravity: Sequence[float] = (0.0, 0.0, -9.81),
                        urdf_dynamics: bool = False,
@@ -191,8 +216,7 @@ class RobotModel:
             model = model.with_parameters(from_urdf(xml))
         return model
 
-    def with_payload(self, mass: float, com: Sequence[float],
-                     inertia: Sequence[float]) -> 'RobotModel':
+    def with_payload(self, mass: float, com: ArrayLike, inertia: ArrayLike) -> 'RobotModel':
         """
         Return a copy with a rigid load on ``tip_link``; this model is unchanged.
 
@@ -203,12 +227,12 @@ class RobotModel:
             raise StateError('a payload needs a tip_link, and this model has none')
         try:
             mass = float(mass)
-            com = np.asarray(com, dtype=float).reshape(-1)
+            c = np.asarray(com, dtype=float).reshape(-1)
             values = np.asarray(inertia, dtype=float).reshape(-1)
         except (TypeError, ValueError) as err:
             raise InertiaError(f'payload: mass, com and inertia must be numbers ({err})') from None
-        if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {com.tolist()}')
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise InertiaError(f'payload: com must be 3 finite numbers [m], got {c.tolist()}')
         if values.shape != (6,):
             raise InertiaError('payload: inertia must be 6 numbers (ixx ixy ixz iyy iyz izz), '
                                f'got {values.size}')
@@ -217,13 +241,13 @@ class RobotModel:
         check_inertia(mass, I_com, 'payload: ')
         G = np.array(self._G_unloaded)
         if self._tip_body >= 0:
-            G_tip = spatial_inertia_at(mass, com, I_com)
+            G_tip = spatial_inertia_at(mass, c, I_com)
             G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)
         return RobotModel(
             robot_name=self._robot_name, joint_names=self._joint_names,
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
-            G_unloaded=self._G_unloaded, payload=(mass, _frozen(com), _frozen(I_com)),
+            G_unloaded=self._G_unloaded, payload=(mass, _frozen(c), _frozen(I_com)),
             parameters=self._parameters, joint_terms_=self._jt,
             link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
 
@@ -240,8 +264,8 @@ class RobotModel:
             raise ParametersError(f"{where}: robot '{params.robot}' is not this model's robot "
                                   f"'{self._robot_name}'")
         index = {name: j for j, name in enumerate(self._joint_names)}
-        jt = np.zeros((len(index), joint_terms.N_TERMS))
-        jt[:, joint_terms.INV_SCALE] = 1.0
+        jt = np.zeros((len(index), N_TERMS))
+        jt[:, INV_SCALE] = 1.0
         for name, joint in params.joints.items():
             if name not in index:
                 what = ('a mimic joint (give its terms to the joint it follows)'
@@ -250,7 +274,7 @@ class RobotModel:
             f = joint.friction
             jt[index[name]] = (joint.armature, f.coulomb, f.viscous, f.offset,
                                1.0 / f.velocity_scale)
-        unused = not np.any(jt[:, :joint_terms.INV_SCALE])
+        unused = not np.any(jt[:, :INV_SCALE])
         G = self._lumped(params.links, where)
         model = RobotModel(
             robot_name=self._robot_name, joint_names=self._joint_names,
@@ -265,7 +289,7 @@ class RobotModel:
 
     def _lumped(self, links: Mapping[str, Any], where: str) -> np.ndarray:
         """Return the bodies' payload-free 𝒢 with the inertials of ``links`` for the URDF's."""
-        parts: Dict[int, list] = {}
+        parts: Dict[int, List[Part]] = {}
         for name, part in self._link_inertials.items():
             body, T_body_link = self._link_frames[name]
             if name in links:
@@ -347,7 +371,7 @@ class RobotModel:
         """Return each joint's reflected rotor inertia [kg m² | kg] (zeros without any)."""
         if self._jt is None:
             return _frozen(self._zeros)
-        return _frozen(self._jt[:, joint_terms.ARMATURE])
+        return _frozen(self._jt[:, ARMATURE])
 
     @property
     def warnings(self) -> Tuple[str, ...]:
@@ -374,7 +398,7 @@ class RobotModel:
         return f'<RobotModel {self.summary()}>'
 
     # ------------------------------------------------------------------ argument checks
-    def _state(self, x, name: str, batch: Optional[int] = None) -> np.ndarray:
+    def _state(self, x: ArrayLike, name: str, batch: Optional[int] = None) -> np.ndarray:
         """
         Return x as a C-contiguous writeable float64 state (see _as_real), checking its shape.
 
@@ -389,7 +413,7 @@ class RobotModel:
         want = {None: f'({n},) or (N, {n})', 0: f'({n},)'}.get(batch, f'({batch}, {n})')
         raise StateError(f'{name} has shape {arr.shape}, expected {want}')
 
-    def _wrench(self, tip_wrench, batch: int) -> np.ndarray:
+    def _wrench(self, tip_wrench: Optional[ArrayLike], batch: int) -> np.ndarray:
         if tip_wrench is None:
             return self._no_wrench if batch == 0 else self._no_wrench2
         if self._tip_link is None:
@@ -402,27 +426,36 @@ class RobotModel:
         raise StateError(f'tip_wrench has shape {w.shape}, expected (6,)'
                          + (f' or ({batch}, 6)' if batch else ''))
 
-    def _fail(self, err: Exception, what: str, **inputs) -> None:
-        """Turn a kernel's exception into one that names the argument (and batch row)."""
-        msg = str(err)
-        if msg == dyn.NONFINITE_INPUT:
+    @staticmethod
+    def _fail(err: KernelError, what: str, **inputs: np.ndarray) -> NoReturn:
+        """
+        Raise for a kernel's failure the package's exception, naming the argument (and row).
+
+        The one place where kernel failures (``kernels.status``) become StateError or
+        DynamicsError; any other KernelError (a kernel bug) is raised as it is.
+        """
+        if isinstance(err, NonFiniteInput):
             bad = []
             for key, x in inputs.items():
                 finite = np.isfinite(x)
                 if not finite.all():
-                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else []
-                    bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
+                    where = ''
+                    if x.ndim == 2:
+                        where = f' (first at row {np.flatnonzero(~finite.all(axis=-1))[0]})'
+                    bad.append(key + where)
             raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf') from None
-        if msg == dyn.NOT_POSITIVE_DEFINITE:
+        if isinstance(err, NotPositiveDefinite):
             raise DynamicsError(f'{what}: the mass matrix is not positive definite (a joint '
                                 'moves no mass); forward dynamics has no unique answer') from None
-        if msg == dyn.NONFINITE_OUTPUT:
+        if isinstance(err, NonFiniteResult):
             raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too '
                                 'large') from None
         raise err
 
     # ------------------------------------------------------------------ dynamics
-    def inverse_dynamics(self, q, v, a, tip_wrench=None, friction_velocity=None) -> np.ndarray:
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None,
+                         friction_velocity: Optional[ArrayLike] = None) -> np.ndarray:
         """
         Return τ = M(q)a + c(q, v) + g(q) + J_b(q)ᵀ F_tip (+ joint terms) by Newton–Euler.
 
@@ -439,7 +472,7 @@ class RobotModel:
             tau = np.empty(self._shape)
             try:
                 dyn.rnea_one(self._fb, self._ctx, q, v, a, w, tau)
-            except (ValueError, ArithmeticError) as err:
+            except KernelError as err:
                 self._fail(err, 'inverse_dynamics', q=q, v=v, a=a, tip_wrench=w)
             if self._jt is not None:
                 if friction_velocity is None:  # v was checked by the kernel
@@ -461,8 +494,9 @@ class RobotModel:
                 self._add_joint_terms(tau, a, friction_velocity)
         return tau
 
-    def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf) -> None:
+    def _add_joint_terms(self, tau: np.ndarray, a: np.ndarray, vf: ArrayLike) -> None:
         """Add armature·a + τ_f(vf) to τ (one state or a batch) in place."""
+        assert self._jt is not None  # called for models with joint terms only
         vf = self._state(vf, 'friction_velocity', 0 if tau.ndim == 1 else tau.shape[0])
         if not np.all(np.isfinite(vf)):
             raise StateError('inverse_dynamics: friction_velocity contains NaN or inf')
@@ -470,11 +504,12 @@ class RobotModel:
         if not add(self._jt, a, vf, tau):
             self._overflow('inverse_dynamics')
 
-    @staticmethod
-    def _overflow(what: str) -> None:
-        raise DynamicsError(f'{what}: the result overflowed to inf/NaN; inputs are too large')
+    @classmethod
+    def _overflow(cls, what: str) -> NoReturn:
+        """Raise for a kernel that answered a non-finite result (the joint-terms kernels)."""
+        cls._fail(NonFiniteResult(), what)
 
-    def friction_torques(self, v) -> np.ndarray:
+    def friction_torques(self, v: ArrayLike) -> np.ndarray:
         """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""
         v = self._state(v, 'v')
         if not np.all(np.isfinite(v)):
@@ -484,8 +519,8 @@ class RobotModel:
         out = joint_terms.friction(self._jt, v.reshape(-1, self.nq))
         return out.reshape(v.shape)
 
-    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v=None, a=None,
-              w=None) -> np.ndarray:
+    def _rnea(self, what: str, ctx: np.ndarray, q: np.ndarray, v: Optional[np.ndarray] = None,
+              a: Optional[np.ndarray] = None, w: Optional[np.ndarray] = None) -> np.ndarray:
         """Run the single or batch RNEA kernel on checked arrays; None means zeros."""
         batch = q.ndim == 2
         zeros = np.zeros(q.shape) if batch else self._zeros
@@ -501,22 +536,22 @@ class RobotModel:
             tau = np.empty(self._shape)
             dyn.rnea_one(self._fb, ctx, q, v, a, w, tau)
             return tau
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, what, q=q, v=v, a=a, tip_wrench=w)
 
-    def gravity_torques(self, q) -> np.ndarray:
+    def gravity_torques(self, q: ArrayLike) -> np.ndarray:
         """Return g(q) [N m | N], the torques that hold the robot still against gravity."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
         return self._rnea('gravity_torques', self._ctx_gravity, q)
 
-    def coriolis_torques(self, q, v) -> np.ndarray:
+    def coriolis_torques(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Return c(q, v) = τ(q, v, 0) − g(q), the velocity-product (Coriolis) terms."""
         q = self._state(q, 'q')
         v = self._state(v, 'v', 0 if q.ndim == 1 else q.shape[0])
         return self._rnea('coriolis_torques', self._ctx_inertial, q, v)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """Return the joint-space mass matrix M(q) (+ diag(armature)), (n, n) or (N, n, n)."""
         if not (q.__class__ is _ND and q.dtype is _F64 and q.shape == self._shape):
             q = self._state(q, 'q')
@@ -526,14 +561,15 @@ class RobotModel:
                     M = crba.crba_many(self._fb, q)
             else:
                 M = crba.crba_one(self._fb, q)
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, 'mass_matrix', q=q)
         if self._jt is not None:
             idx = np.arange(self.nq)
-            M[..., idx, idx] += self._jt[:, joint_terms.ARMATURE]
+            M[..., idx, idx] += self._jt[:, ARMATURE]
         return M
 
-    def forward_dynamics(self, q, v, tau, tip_wrench=None) -> np.ndarray:
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
+                         tip_wrench: Optional[ArrayLike] = None) -> np.ndarray:
         """
         Return a = M(q)⁻¹(τ − h(q, v) − J_bᵀ F_tip), solved by Cholesky factorisation.
 
@@ -551,10 +587,11 @@ class RobotModel:
                 with _BATCH_LOCK:
                     return crba.fd_many(self._fb, self._ctx, q, v, tau, w)
             return crba.fd_one(self._fb, self._ctx, q, v, tau, w)
-        except (ValueError, ArithmeticError) as err:
+        except KernelError as err:
             self._fail(err, 'forward_dynamics', q=q, v=v, tau=tau, tip_wrench=w)
 
-    def _forward_with_joint_terms(self, q, v, tau, w) -> np.ndarray:
+    def _forward_with_joint_terms(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                                  w: np.ndarray) -> np.ndarray:
         if not np.all(np.isfinite(tau)):
             raise StateError('forward_dynamics: tau contains NaN or inf')
         h = self._rnea('forward_dynamics', self._ctx, q, v, None, w)
@@ -563,14 +600,11 @@ class RobotModel:
         try:
             L = np.linalg.cholesky(M)
         except np.linalg.LinAlgError:
-            raise DynamicsError('forward_dynamics: the mass matrix is not positive definite (a '
-                                'joint moves no mass); forward dynamics has no unique answer') \
-                from None
+            self._fail(NotPositiveDefinite(), 'forward_dynamics')
         y = np.linalg.solve(L, rhs[..., None])
-        a = np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
+        a: np.ndarray = np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
         if not np.all(np.isfinite(a)):
-            raise DynamicsError('forward_dynamics: the result overflowed to inf/NaN; inputs are '
-                                'too large')
+            self._overflow('forward_dynamics')
         return a
 
     def warm_up(self) -> None:
@@ -583,7 +617,7 @@ class RobotModel:
         self.inverse_dynamics(big, big, big)
         self.mass_matrix(q)
         self.mass_matrix(Q)
-        jt = np.zeros((self.nq, joint_terms.N_TERMS))
+        jt = np.zeros((self.nq, N_TERMS))
         joint_terms.add_one(jt, q, q, np.zeros(self._shape))
         joint_terms.add_many(jt, Q, Q, np.zeros(Q.shape))
         joint_terms.friction(jt, Q)
@@ -609,11 +643,13 @@ class RobotModel:
         if body < 0:
             return np.broadcast_to(T_body_link, (q.shape[0], 4, 4))
         if q.shape[0] == 1:  # the node's per-message case: no thread pool
-            return (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            pose: np.ndarray = (dyn.fk_one(self._fb, q[0], body) @ T_body_link)[None]
+            return pose
         with _BATCH_LOCK:
-            return dyn.fk_many(self._fb, q, body) @ T_body_link
+            poses: np.ndarray = dyn.fk_many(self._fb, q, body) @ T_body_link
+            return poses
 
-    def frame_transform(self, q, link: str) -> np.ndarray:
+    def frame_transform(self, q: ArrayLike, link: str) -> np.ndarray:
         """Return T_base_link (4x4) at the joint positions q (n,): link pose in the base frame."""
         self._frame(link)
         q = self._state(q, 'q', 0)
@@ -621,7 +657,7 @@ class RobotModel:
             raise StateError('frame_transform: q contains NaN or inf')
         return np.array(self._poses(q[None, :], link)[0])
 
-    def wrench_to_tip(self, q, wrench, frame: str) -> np.ndarray:
+    def wrench_to_tip(self, q: ArrayLike, wrench: ArrayLike, frame: str) -> np.ndarray:
         """
         Re-express a wrench (m, f) given in link ``frame`` (at its origin) in the tip frame.
 
