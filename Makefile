@@ -13,7 +13,7 @@ NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/tes
 	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
 	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
+.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint mutate clean
 
 venv: $(STAMP)
 
@@ -61,6 +61,11 @@ MYPY_PATHS := invdyn_ros/core invdyn_ros/description invdyn_ros/live invdyn_ros/
 lint: $(STAMP)
 	$(PY) -m pytest -q -p no:cacheprovider test/lint/test_flake8.py test/lint/test_pep257.py; \
 	rc=$$?; $(PY) -m mypy --strict $(MYPY_PATHS) || rc=1; exit $$rc
+
+# Source mutations one at a time (tools/mutate.py, on a temporary copy of the tree) against
+# the core and description tests; fails unless every one is killed. Not part of `make test`.
+mutate: $(STAMP)
+	$(PY) -m tools.mutate
 
 clean:
 	rm -rf build install log .pytest_cache .mypy_cache
