@@ -3,65 +3,37 @@
 Vectorised decoding of many CDR (little-endian) JointState and WrenchStamped messages at once.
 
 A topic's messages nearly always share one layout (same joint names and frame id, same array
-lengths), so after decoding the layout of one message the numbers of all messages with equal
-length and equal layout bytes are read with numpy in one go. Messages that differ are decoded
-on their own; anything unusual (big-endian CDR, a truncated buffer) returns None so that the
-caller decodes it with rosbags instead. Stamps are integer nanoseconds.
+lengths), so after walking one message (:mod:`invdyn_ros.live.cdr`, which invdyn_node uses per
+message) the numbers of all messages with equal length and equal structural bytes are read with
+numpy in one go. Messages that differ are walked on their own; anything unusual (big-endian CDR,
+a truncated buffer) returns None so that the caller decodes it with rosbags instead. Stamps are
+integer nanoseconds.
 """
 from __future__ import annotations
 
-import struct
 from typing import Callable, Iterator, Optional, Sequence
 
+from invdyn_ros.live import cdr
 import numpy as np
 
-_CDR_LE = b'\x00\x01'
-JOINT_FIELDS = ('position', 'velocity', 'effort')
+JOINT_FIELDS = cdr.JOINT_FIELDS
 
 
-def _align(offset: int, size: int) -> int:
-    """Align a buffer offset; CDR alignment counts from the end of the 4-byte header."""
-    return offset + (-(offset - 4)) % size
-
-
-def _string_end(buf: bytes, offset: int) -> int:
-    (length,) = struct.unpack_from('<I', buf, offset)
-    return offset + 4 + length
-
-
-def joint_state_layout(buf: bytes) -> Optional[tuple]:
-    """
-    Return (names, check_end, arrays) of one JointState, or None if it is not plain CDR LE.
-
-    `check_end`: bytes [12, check_end) (frame id and names) are shared by same-layout messages;
-    `arrays`: (field, count offset, data offset, count) per field.
-    """
+def _little_endian(walk: Callable, buf: bytes):
     try:
-        if buf[:2] != _CDR_LE:
-            return None
-        offset = _string_end(buf, 12)
-        offset = _align(offset, 4)
-        (count,) = struct.unpack_from('<I', buf, offset)
-        offset += 4
-        names = []
-        for _ in range(count):
-            offset = _align(offset, 4)
-            end = _string_end(buf, offset)
-            names.append(bytes(buf[offset + 4:end - 1]).decode('utf-8'))
-            offset = end
-        check_end = offset
-        arrays = []
-        for field in JOINT_FIELDS:
-            offset = _align(offset, 4)
-            (count,) = struct.unpack_from('<I', buf, offset)
-            data = _align(offset + 4, 8) if count else offset + 4
-            arrays.append((field, offset, data, count))
-            offset = data + 8 * count
-        if offset > len(buf):
-            return None
-        return tuple(names), check_end, tuple(arrays)
-    except (struct.error, UnicodeDecodeError, IndexError):
+        found = walk(buf)
+    except cdr.CdrError:
         return None
+    return found if found.layout.order == '<' else None
+
+
+def joint_state_layout(buf: bytes) -> Optional[cdr.JointStateLayout]:
+    """Return the layout of one little-endian CDR JointState, or None (rosbags decodes it)."""
+    return _little_endian(cdr.joint_state, buf)
+
+
+def _spans(found) -> list:
+    return [(start, end) for start, end, _ in found.layout.spans]
 
 
 def _stamps(block: np.ndarray) -> np.ndarray:
@@ -91,7 +63,7 @@ def _groups(raws: Sequence[bytes], layout_of: Callable, spans_of: Callable,
                 rows, block = rows[1:], block[1:]
                 continue
             same = np.ones(rows.size, dtype=bool)
-            for start, end in [(0, 2)] + list(spans_of(layout)):
+            for start, end in spans_of(layout):
                 same &= np.all(block[:, start:end] == block[0, start:end], axis=1)
             yield rows[same], block[same], layout
             rows, block = rows[~same], block[~same]
@@ -107,32 +79,18 @@ def decode_joint_states(raws: Sequence[bytes]) -> tuple[np.ndarray, list, np.nda
     stamps = np.zeros(len(raws), dtype=np.int64)
     groups = []
     undecoded = []
-
-    def spans(layout):
-        _, check_end, arrays = layout
-        return [(12, check_end)] + [(at, at + 4) for _, at, _, _ in arrays]
-
-    for rows, mine, (names, _, arrays) in _groups(raws, joint_state_layout, spans, undecoded):
-        values = {field: (mine[:, data:data + 8 * n].copy().view('<f8')
-                          if n == len(names) else None) for field, _, data, n in arrays}
+    for rows, mine, js in _groups(raws, joint_state_layout, _spans, undecoded):
+        n = len(js.names)
+        values = {field: (mine[:, a.offset:a.offset + 8 * a.count].copy().view('<f8')
+                          if a.count == n else None) for field, a in js.arrays.items()}
         stamps[rows] = _stamps(mine)
-        groups.append((rows, names, values))
+        groups.append((rows, js.names, values))
     return stamps, groups, np.array(undecoded, dtype=np.intp)
 
 
-def wrench_stamped_layout(buf: bytes) -> Optional[tuple[str, int]]:
-    """Return (frame_id, offset of the 6 doubles force xyz, torque xyz) or None."""
-    try:
-        if buf[:2] != _CDR_LE:
-            return None
-        end = _string_end(buf, 12)
-        frame = bytes(buf[16:end - 1]).decode('utf-8')
-        data = _align(end, 8)
-        if data + 48 > len(buf):
-            return None
-        return frame, data
-    except (struct.error, UnicodeDecodeError, IndexError):
-        return None
+def wrench_stamped_layout(buf: bytes) -> Optional[cdr.WrenchLayout]:
+    """Return the layout of one little-endian CDR WrenchStamped, or None."""
+    return _little_endian(cdr.wrench_stamped, buf)
 
 
 def decode_wrenches(raws: Sequence[bytes]) -> tuple:
@@ -146,11 +104,10 @@ def decode_wrenches(raws: Sequence[bytes]) -> tuple:
     wrench = np.zeros((count, 6))
     frames = [''] * count
     undecoded = []
-    groups = _groups(raws, wrench_stamped_layout, lambda layout: [(12, layout[1])], undecoded)
-    for rows, mine, (frame, data) in groups:
-        fm = mine[:, data:data + 48].copy().view('<f8')
+    for rows, mine, found in _groups(raws, wrench_stamped_layout, _spans, undecoded):
+        fm = mine[:, found.offset:found.offset + 48].copy().view('<f8')
         wrench[rows] = np.concatenate([fm[:, 3:], fm[:, :3]], axis=1)
         stamps[rows] = _stamps(mine)
         for i in rows:
-            frames[i] = frame
+            frames[i] = found.frame_id
     return stamps, wrench, frames, np.array(undecoded, dtype=np.intp)

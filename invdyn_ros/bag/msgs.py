@@ -13,6 +13,7 @@ from typing import Callable, Optional, Sequence
 from invdyn_ros.bag import fastcdr
 from invdyn_ros.bag.bagio import ros2_typestore
 from invdyn_ros.errors import BagError
+from invdyn_ros.live.joint_map import JointMap
 import numpy as np
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -43,25 +44,19 @@ class JointSeries:
 
 
 class _Indexer:
-    """Map a message's joint names to model order, once per distinct name list."""
+    """Map a message's joint names to model order (a shared JointMap); BagError if one lacks."""
 
     def __init__(self, joint_names: Sequence[str], where: str) -> None:
-        self.joint_names = tuple(joint_names)
+        self.map = JointMap(joint_names, cache_size=1 << 16)
         self.where = where
-        self._cache: dict[tuple, np.ndarray] = {}
 
     def __call__(self, names: Sequence[str]) -> np.ndarray:
-        key = tuple(names)
-        idx = self._cache.get(key)
-        if idx is None:
-            pos = {n: i for i, n in enumerate(key)}
-            missing = [n for n in self.joint_names if n not in pos]
-            if missing:
-                raise BagError(f'{self.where}: joint names {list(key)} do not match the URDF: '
-                               f'missing {missing} (the model has {list(self.joint_names)})')
-            idx = np.array([pos[n] for n in self.joint_names], dtype=np.intp)
-            self._cache[key] = idx
-        return idx
+        plan = self.map(names)
+        if plan.take is None:
+            joints = list(self.map.joints)
+            raise BagError(f'{self.where}: joint names {list(names)} do not match the URDF: '
+                           f'missing {list(plan.missing)} (the model has {joints})')
+        return plan.take
 
 
 def _is_raw(payload) -> bool:
@@ -161,23 +156,19 @@ def _trajectory_accels(items, joint_names, where) -> JointSeries:
     Model joints a message does not name get zero; names that are not model joints are
     ignored; a message naming no model joint at all is an error.
     """
-    col = {name: i for i, name in enumerate(joint_names)}
-    plans: dict[tuple, tuple] = {}
+    plans = JointMap(joint_names, cache_size=1 << 16)
     out = np.zeros((len(items), len(joint_names)))
     for k, (_, msg) in enumerate(items):
         if not msg.points:
             raise BagError(f'{where}: a JointTrajectory without points')
-        names, data = tuple(msg.joint_names), msg.points[0].accelerations
+        names, data = msg.joint_names, msg.points[0].accelerations
         if len(data) != len(names):
             raise BagError(f'{where}: {len(data)} accelerations for {len(names)} joint names')
-        plan = plans.get(names)
-        if plan is None:
-            pairs = [(col[n], i) for i, n in enumerate(names) if n in col]
-            if not pairs:
-                raise BagError(f'{where}: joint names {list(names)} name no joint of the URDF '
-                               f'(it has {list(joint_names)})')
-            plan = plans[names] = tuple(np.array(x, dtype=np.intp) for x in zip(*pairs))
-        out[k, plan[0]] = np.asarray(data, dtype=float)[plan[1]]
+        plan = plans(names)
+        if not plan.dst.size:
+            raise BagError(f'{where}: joint names {list(names)} name no joint of the URDF '
+                           f'(it has {list(joint_names)})')
+        out[k, plan.dst] = np.asarray(data, dtype=float)[plan.src]
     log = np.fromiter((t for t, _ in items), dtype=np.int64, count=len(items))
     stamps = np.fromiter((stamp_ns(m.header) for _, m in items), dtype=np.int64,
                          count=len(items))
