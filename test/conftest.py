@@ -2,31 +2,20 @@
 """Shared test set-up: rclpy processes stay on loopback, on the test run's own DDS domain."""
 import os
 
+from contexts import fresh_context
 import pytest
 
 os.environ.setdefault('ROS_DOMAIN_ID', '61')
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
-def _context():
-    # Imported here: tests that must run without rclpy (bag checks) share this conftest.
-    import rclpy
-    from rclpy.context import Context
-    context = Context()
-    rclpy.init(context=context)
-    try:
-        yield context
-    finally:
-        rclpy.try_shutdown(context=context)
-
-
 @pytest.fixture
 def ros_context():
     """Yield an initialised rclpy Context of the test's own; it is shut down afterwards."""
-    yield from _context()
+    yield from fresh_context()
 
 
 @pytest.fixture(scope='module')
 def module_context():
     """Yield one initialised rclpy Context shared by a test module's node harnesses."""
-    yield from _context()
+    yield from fresh_context()

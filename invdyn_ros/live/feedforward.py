@@ -1,90 +1,132 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-The rclpy-free half of invdyn_node: a loaded configuration and the name-to-index plans.
+The rclpy-free half of invdyn_node: a loaded configuration, built once per model.
 
-A :class:`Config` bundles validated settings with the models built from them and the buffers
-the JointState callback fills, so one reference swap replaces all of it at once. Plans map the
-``name`` list of an incoming message to model indices; they are cached per distinct list
-because a publisher sends the same list every time. Units: q [rad | m], v [rad/s | m/s],
-a [rad/s² | m/s²], τ [N m | N]; wrenches are (m [N m], f [N]).
+A :class:`Config` bundles validated settings with the models built from them and every buffer
+the torque path (:mod:`invdyn_ros.live.torque_path`) writes per message: the joint vectors, the
+held inputs, the output messages' CDR bytes, and the caches of message layouts and joint-name
+plans. One reference swap replaces all of it at once, so a message is answered by the old model
+or the new one, whole. Units: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N];
+wrenches are (m [N m], f [N]).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, FrozenSet, NamedTuple, Optional, Sequence, Tuple, TYPE_CHECKING, Union
+from typing import Any, Callable, Dict, FrozenSet, List, Optional, Tuple, TYPE_CHECKING, Union
 
+from invdyn_ros.live import cdr
+from invdyn_ros.live.joint_map import JointMap, listed
 from invdyn_ros.live.settings import Settings
 import numpy as np
 
 if TYPE_CHECKING:  # the model (and numba with it) loads when a configuration is built
     from invdyn_ros.core.model import RobotModel
 
-PLAN_CACHE_SIZE = 32
-"""Distinct name lists remembered per topic; beyond it the cache starts over (bounds memory)."""
-LISTED = 10
-"""Names of an incoming list quoted in a warning at most (a message may carry thousands)."""
-MAX_ACCELERATION = 1e6
-"""Largest |θ̈_d| [rad/s² | m/s²] accepted: beyond it the torques overflow, not move a robot."""
-MAX_WRENCH = 1e9
-"""Largest |component| of a tip wrench [N m | N] accepted, for the same reason."""
+LAYOUT_CACHE_SIZE = 32
+"""Distinct message layouts remembered per topic; beyond it the cache starts over."""
+
+Build = Callable[..., 'RobotModel']
+"""RobotModel.from_urdf_string or a stand-in (:class:`invdyn_ros.live.builder.ModelBuilder`)."""
 
 
-class Refusal(NamedTuple):
-    """Why a message is refused: a counter ``key`` and a human ``detail``."""
+class LayoutCache:
+    """Per-topic entries found by walking a message, looked up by length and structural bytes."""
 
-    key: str
-    detail: str
+    def __init__(self, size: int = LAYOUT_CACHE_SIZE) -> None:
+        self._by_size: Dict[int, List[Any]] = {}
+        self._count = 0
+        self._limit = size
 
+    def find(self, buf: bytes) -> Any:
+        """Return the cached entry whose layout matches ``buf``, or None."""
+        for entry in self._by_size.get(len(buf), ()):
+            if entry.layout.matches(buf):
+                return entry
+        return None
 
-AccelPlan = Tuple[np.ndarray, np.ndarray]
-"""(model indices, message indices) of the model joints an acceleration message names."""
+    def add(self, entry: Any) -> Any:
+        """Remember ``entry`` (it has a ``layout``) and return it."""
+        if self._count >= self._limit:
+            self._by_size.clear()
+            self._count = 0
+        self._by_size.setdefault(entry.layout.size, []).append(entry)
+        self._count += 1
+        return entry
 
 
 @dataclass(frozen=True, eq=False)
 class Config:
-    """Everything the torque path reads, swapped as one reference (immutable but its caches)."""
+    """Everything the torque path reads, swapped as one reference (immutable but its buffers)."""
 
     settings: Settings
     base_model: RobotModel
     model: RobotModel
     joints: Tuple[str, ...]
+    """The output order (the ``joints`` parameter, or the model's)."""
     out_index: np.ndarray
     frames: FrozenSet[str]
     q: np.ndarray
     v: np.ndarray
     a_zero: np.ndarray
-    index: Dict[str, int]
-    js_plans: Dict[Tuple[str, ...], Union[np.ndarray, Refusal]] = field(default_factory=dict)
-    acc_plans: Dict[Tuple[str, ...], Union[AccelPlan, Refusal]] = field(default_factory=dict)
+    names: JointMap
+    """Plans of message name lists onto the model joints."""
+    torques: cdr.Template
+    """feedforward_torques: a JointState with ``joints`` and effort."""
+    command: Optional[cdr.Template]
+    """The effort_command_topic's Float64MultiArray, when that parameter is set."""
+    held_a: np.ndarray
+    held_w: np.ndarray
+    w_scratch: np.ndarray
+    js_layouts: LayoutCache = field(default_factory=LayoutCache)
+    acc_layouts: LayoutCache = field(default_factory=LayoutCache)
+    wrench_layouts: LayoutCache = field(default_factory=LayoutCache)
+
+    @property
+    def index(self) -> Dict[str, int]:
+        """Return {model joint: its index in q}."""
+        return self.names.index
 
 
-def load(settings: Settings, base_model: Optional[RobotModel] = None) -> Union[Config, str]:
+def model_arguments(settings: Settings) -> Tuple[str, Dict[str, Any]]:
+    """Return (URDF text, keyword arguments) of the base model ``settings`` describe."""
+    return settings.robot_description, {'base_link': settings.base_link,
+                                        'tip_link': settings.tip_link,
+                                        'gravity': settings.gravity}
+
+
+def load(settings: Settings, base_model: Optional[RobotModel] = None,
+         build: Optional[Build] = None) -> Union[Config, str]:
     """
     Build the configuration for ``settings``; answer it or the reason it cannot be built.
 
     ``base_model`` (the payload-free model of the same description and frames) skips parsing
-    the URDF again when only the payload or the timeouts changed.
+    the URDF again when only the payload or the timeouts changed; ``build`` parses it
+    (RobotModel.from_urdf_string by default; the node builds in a child process).
     """
     from invdyn_ros.core.model import RobotModel
     try:
         if base_model is None:
-            base_model = RobotModel.from_urdf_string(
-                settings.robot_description, base_link=settings.base_link,
-                tip_link=settings.tip_link, gravity=settings.gravity)
+            xml, kwargs = model_arguments(settings)
+            base_model = (build or RobotModel.from_urdf_string)(xml, **kwargs)
         model = base_model if settings.payload is None else base_model.with_payload(
             *settings.payload)
         names = base_model.joint_names
         joints = settings.joints or names
         unknown = [j for j in joints if j not in names]
         if unknown:
-            return (f'joints {_listed(unknown)}: not joints of the model '
+            return (f'joints {listed(unknown)}: not joints of the model '
                     f"'{base_model.robot_name}' (it has {', '.join(names)})")
         n = len(names)
+        command = None
+        if settings.effort_command_topic:
+            command = cdr.float64_multiarray_template(len(joints), 'joints')
         cfg = Config(settings=settings, base_model=base_model, model=model,
                      joints=tuple(joints),
                      out_index=np.array([names.index(j) for j in joints], dtype=np.intp),
                      frames=frozenset(base_model.link_names), q=np.zeros(n), v=np.zeros(n),
-                     a_zero=np.zeros(n), index={j: i for i, j in enumerate(names)})
+                     a_zero=np.zeros(n), names=JointMap(names),
+                     torques=cdr.joint_state_template(joints), command=command,
+                     held_a=np.zeros(n), held_w=np.zeros(6), w_scratch=np.zeros(6))
         # The first call of a kernel loads (or compiles) it: do it here, not on the first
         # message. Inside the try: a model whose numbers overflow is refused here.
         if model.tip_link is None:
@@ -99,131 +141,21 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None) -> Union[C
     return cfg
 
 
-_WARM_UP_URDF = (
-    '<robot name="warm_up"><link name="base"/><link name="arm"><inertial><mass value="1"/>'
-    '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
-    '<joint name="j" type="revolute"><parent link="base"/><child link="arm"/>'
-    '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
-
-
 def warm_up() -> None:
-    """Load the URDF reader and the compiled kernels now, so the first real model is quick."""
+    """
+    Load the compiled kernels now, so that the first real model is quick.
+
+    The model is built from its arrays (one revolute joint about z, unit inertia, a tip frame),
+    not from a URDF, so that the URDF reader is not loaded into the node.
+    """
     from invdyn_ros.core.model import RobotModel
-    model = RobotModel.from_urdf_string(_WARM_UP_URDF, tip_link='arm')
+    eye4 = np.eye(4)
+    model = RobotModel(
+        robot_name='warm_up', joint_names=['j'], base_link='base', tip_link='arm',
+        gravity=(0.0, 0.0, -9.81), body_joints=['j'], parent=[-1], jtype=[0], src=[0],
+        mul=[1.0], off=[0.0], axis=[np.array([0.0, 0.0, 1.0])], R_home=[np.eye(3)],
+        p_home=[np.zeros(3)], G=np.eye(6)[None], link_frames={'base': (-1, eye4),
+                                                              'arm': (0, eye4)})
     zero = np.zeros(1)
     model.inverse_dynamics(zero, zero, zero, np.zeros(6))
     model.wrench_to_tip(zero, np.zeros(6), 'base')
-
-
-def _listed(names: Sequence[str]) -> str:
-    """Return the first LISTED names of an untrusted list, comma-separated ('…' if more)."""
-    shown = ', '.join(str(n) for n in names[:LISTED])
-    return shown + ', …' if len(names) > LISTED else shown
-
-
-def _remember(cache: dict, key, plan):
-    if len(cache) >= PLAN_CACHE_SIZE:
-        cache.clear()
-    cache[key] = plan
-    return plan
-
-
-def _duplicate(names: Sequence[str]) -> Optional[str]:
-    seen = set()
-    for name in names:
-        if name in seen:
-            return name
-        seen.add(name)
-    return None
-
-
-def joint_state_plan(cfg: Config, key: Tuple[str, ...]) -> Union[np.ndarray, Refusal]:
-    """Return, for each model joint, its index in a JointState ``name`` list (or a Refusal)."""
-    dup = _duplicate(key)
-    if dup is not None:
-        return _remember(cfg.js_plans, key, Refusal(
-            'duplicate_name', f"name '{dup[:100]}' repeats"))
-    where = {name: i for i, name in enumerate(key)}
-    missing = [j for j in cfg.model.joint_names if j not in where]
-    if missing:
-        return _remember(cfg.js_plans, key, Refusal(
-            'missing_joint', f'model joint(s) {_listed(missing)} missing from name'))
-    return _remember(cfg.js_plans, key, np.array(
-        [where[j] for j in cfg.model.joint_names], dtype=np.intp))
-
-
-def accel_plan(cfg: Config, key: Tuple[str, ...]) -> Union[AccelPlan, Refusal]:
-    """Return (model indices, message indices) for ``joint_names`` of a JointTrajectory."""
-    dup = _duplicate(key)
-    if dup is not None:
-        return _remember(cfg.acc_plans, key, Refusal(
-            'malformed', f"joint_names: '{dup[:100]}' repeats"))
-    pairs = [(cfg.index[name], i) for i, name in enumerate(key) if name in cfg.index]
-    if not pairs:
-        return _remember(cfg.acc_plans, key, Refusal(
-            'malformed', f'joint_names [{_listed(key)}] name no model joint'))
-    dst, src = zip(*pairs)
-    return _remember(cfg.acc_plans, key, (np.array(dst, dtype=np.intp),
-                                          np.array(src, dtype=np.intp)))
-
-
-def accelerations(cfg: Config, msg) -> Union[np.ndarray, Refusal]:
-    """Return θ̈_d (n,) in model order from a trajectory_msgs/JointTrajectory, or a Refusal."""
-    if not msg.points:
-        return Refusal('malformed', 'no points')
-    names = msg.joint_names
-    acc = msg.points[0].accelerations
-    if len(acc) != len(names):
-        return Refusal('malformed', f'points[0].accelerations has {len(acc)} values for '
-                                    f'{len(names)} joint_names')
-    key = tuple(names)
-    plan = cfg.acc_plans.get(key)
-    if plan is None:
-        plan = accel_plan(cfg, key)
-    if isinstance(plan, Refusal):
-        return plan
-    given = np.frombuffer(acc, dtype=np.float64)[plan[1]]  # names the model has, only
-    finite = np.isfinite(given)
-    if not finite.all():
-        bad = [names[plan[1][k]] for k in np.flatnonzero(~finite)]
-        return Refusal('nonfinite', f'accelerations of {_listed(bad)} are NaN or inf')
-    if np.abs(given).max() > MAX_ACCELERATION:
-        return Refusal('overflow', f'an acceleration exceeds {MAX_ACCELERATION:g} '
-                                   f'(largest {np.abs(given).max():g})')
-    a = np.zeros(len(cfg.index))
-    a[plan[0]] = given
-    return a
-
-
-def wrench(cfg: Config, msg) -> Union[Tuple[Optional[str], np.ndarray], Refusal]:
-    """
-    Return (frame or None for the tip frame, (m, f)) from a geometry_msgs/WrenchStamped.
-
-    The message's (force, torque) becomes (m, f) here: invdyn_ros orders wrenches angular first.
-    """
-    tip = cfg.model.tip_link
-    if tip is None:
-        return Refusal('no_tip_link', 'tip_link is not set, so a tip wrench has nowhere to act')
-    f, m = msg.wrench.force, msg.wrench.torque
-    w = np.array([m.x, m.y, m.z, f.x, f.y, f.z])
-    if not np.all(np.isfinite(w)):
-        return Refusal('nonfinite', f'wrench (torque, force) {w.tolist()} has NaN or inf')
-    if np.abs(w).max() > MAX_WRENCH:
-        return Refusal('overflow', f'wrench (torque, force) {w.tolist()} exceeds '
-                                   f'{MAX_WRENCH:g} in a component')
-    frame = msg.header.frame_id
-    if frame in ('', tip):
-        return None, w
-    if frame not in cfg.frames:
-        return Refusal('unknown_frame', f"frame_id '{frame}' is not a link of the model")
-    return frame, w
-
-
-def nonfinite_joints(names: Sequence[str], plan: np.ndarray, q: np.ndarray,
-                     v: np.ndarray) -> str:
-    """Name the model joints whose position or velocity is NaN/inf (for the warning)."""
-    bad = [names[plan[k]] for k in range(len(plan))
-           if not (np.isfinite(q[k]) and np.isfinite(v[k]))]
-    if not bad:
-        return 'positions and velocities are finite, a value computed from them is not'
-    return f'position/velocity of {_listed(bad)} are NaN or inf'

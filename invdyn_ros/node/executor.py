@@ -1,27 +1,82 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""The executor of invdyn_node: hot callbacks inline, everything else on one worker thread."""
+"""
+How invdyn_node spins: the input subscriptions on a hot thread, everything else beside it.
+
+Two implementations, one contract — the hot callbacks (joint states, accelerations, wrench) run
+one at a time on the spinning thread, and everything else (parameter services, the
+robot_description topic, QoS events) on another thread, so that a model build never holds a
+torque back:
+
+- ``events`` (:class:`EventsRunner`, the default where rclpy has it): rclpy's EventsExecutor
+  (C++, no wait set rebuilt per message) runs the hot subscriptions, driven by a
+  ``spin_once(timeout_sec=...)`` loop because ``EventsExecutor.spin()`` in rclpy 7.1.6 busy-loops
+  without running a callback; a SingleThreadedExecutor on a second thread runs the rest.
+- ``single_threaded`` (:class:`HotPathExecutor`): one SingleThreadedExecutor runs the hot
+  callbacks inline and hands every other callback to a worker thread.
+
+``INVDYN_EXECUTOR=events|single_threaded`` picks one (default ``auto``: events when available).
+"""
 from concurrent.futures import ThreadPoolExecutor
+import os
 import threading
-from typing import Callable, Optional
+from typing import Any, Callable, List, Optional
 
 import rclpy
 from rclpy.executors import (
-    ConditionReachedException, ShutdownException, SingleThreadedExecutor, TimeoutException,
+    ConditionReachedException, ExternalShutdownException, ShutdownException,
+    SingleThreadedExecutor, TimeoutException,
 )
+
+ENV = 'INVDYN_EXECUTOR'
+KINDS = ('events', 'single_threaded')
+SPIN_TIMEOUT = 0.1
+"""Seconds one EventsExecutor.spin_once may wait: how soon the hot loop sees a shutdown."""
+
+
+def events_available() -> bool:
+    """Return True if this rclpy has rclpy.experimental.EventsExecutor."""
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def choose(kind: Optional[str] = None) -> str:
+    """Return the executor kind to use: ``kind``, else $INVDYN_EXECUTOR, else the best there is."""
+    kind = kind or os.environ.get(ENV, '') or 'auto'
+    if kind == 'auto':
+        return 'events' if events_available() else 'single_threaded'
+    if kind not in KINDS:
+        raise ValueError(f'{ENV}={kind!r}: expected auto, {" or ".join(KINDS)}')
+    if kind == 'events' and not events_available():
+        raise ValueError(f'{ENV}=events: this rclpy has no rclpy.experimental.EventsExecutor')
+    return kind
+
+
+def make(node, kind: Optional[str] = None, context=None):
+    """Return a runner (``spin()``, ``shutdown()``, ``kind``) for ``node`` and its hot_group."""
+    kind = choose(kind)
+    if kind == 'events':
+        return EventsRunner(node, node.hot_group, context=context)
+    executor = HotPathExecutor(node.hot_group, context=context,
+                               logger_name=node.get_logger().name)
+    executor.add_node(node)
+    return executor
 
 
 class HotPathExecutor(SingleThreadedExecutor):
     """
     A single-threaded executor that hands every callback outside ``hot_group`` to one worker.
 
-    The hot callbacks (joint states, accelerations, wrench) run inline as in
-    SingleThreadedExecutor; the parameter services and the robot_description subscription run
-    on a worker thread, so a model build there never blocks a torque. (rclpy's
-    MultiThreadedExecutor sends everything through a thread pool and does not keep up at 1 kHz.)
-    ``_spin_once_impl`` is what spin, spin_once and spin_until_future_complete all go through,
-    so the split holds for each of them.
+    The hot callbacks run inline as in SingleThreadedExecutor; the parameter services and the
+    robot_description subscription run on a worker thread, so a model build there never blocks
+    a torque. (rclpy's MultiThreadedExecutor sends everything through a thread pool and does not
+    keep up at 1 kHz.) ``_spin_once_impl`` is what spin, spin_once and
+    spin_until_future_complete all go through, so the split holds for each of them.
     """
 
+    kind = 'single_threaded'
     # Read by Executor.__del__: set here so that an executor whose __init__ failed (the
     # context shut down meanwhile) is deleted without a second error.
     _sigint_gc = None
@@ -65,4 +120,101 @@ class HotPathExecutor(SingleThreadedExecutor):
         """Stop spinning, then let the worker finish what it runs."""
         done = super().shutdown(timeout_sec)
         self._worker.shutdown(wait=True, cancel_futures=True)
+        return done
+
+
+class _HotView:
+    """
+    The node as the EventsExecutor sees it: only its hot subscriptions.
+
+    The EventsExecutor reads a node's entity lists (subscriptions, timers, clients, services,
+    waitables, guards) and sets its ``executor``; this view lists the subscriptions of
+    ``hot_group`` and nothing else, so that the rest stays with the other thread's executor.
+    """
+
+    def __init__(self, node, hot_group) -> None:
+        self._node = node
+        self._group = hot_group
+        self.executor = None
+
+    @property
+    def subscriptions(self) -> List[Any]:
+        """Return the node's subscriptions in the hot group."""
+        return [s for s in self._node.subscriptions if s.callback_group is self._group]
+
+    @property
+    def timers(self) -> List[Any]:
+        """Return no timer (the hot group has none)."""
+        return []
+
+    clients = services = waitables = guards = timers
+
+    def get_logger(self):
+        """Return the node's logger (the EventsExecutor logs a failing callback with it)."""
+        return self._node.get_logger()
+
+
+class _RestExecutor(SingleThreadedExecutor):
+    """A SingleThreadedExecutor for everything of the node but its hot subscriptions."""
+
+    _sigint_gc = None
+
+    def __init__(self, hot_group, *, context=None) -> None:
+        super().__init__(context=context)
+        self._hot_group = hot_group
+
+    def can_execute(self, entity) -> bool:
+        """Leave out the hot subscriptions (the EventsExecutor has them)."""
+        if (entity.callback_group is self._hot_group
+                and isinstance(entity, rclpy.subscription.Subscription)):
+            return False
+        return super().can_execute(entity)
+
+
+class EventsRunner:
+    """The hot subscriptions on an EventsExecutor, the rest on a SingleThreadedExecutor thread."""
+
+    kind = 'events'
+
+    def __init__(self, node, hot_group, *, context=None) -> None:
+        from rclpy.experimental import EventsExecutor
+        self.context = context or node.context
+        self.rest = _RestExecutor(hot_group, context=self.context)
+        self.rest.add_node(node)
+        self.hot = EventsExecutor(context=self.context)
+        self.hot.add_node(_HotView(node, hot_group))
+        self._stop = threading.Event()
+        self._rest_thread = threading.Thread(target=self._spin_rest, daemon=True,
+                                             name='invdyn_rest')
+
+    def _spin_rest(self) -> None:
+        try:
+            self.rest.spin()
+        except ExternalShutdownException:
+            pass
+
+    def spin(self) -> None:
+        """Spin until shutdown: the hot executor on this thread, the rest on another."""
+        self._rest_thread.start()
+        try:
+            while not self._stop.is_set() and self.context.ok():
+                self.hot.spin_once(timeout_sec=SPIN_TIMEOUT)
+        except ExternalShutdownException:
+            if not self._stop.is_set():
+                raise
+        finally:
+            self._stop.set()
+
+    def wake(self) -> None:
+        """Wake both executors."""
+        self.rest.wake()
+        self.hot.wake()
+
+    def shutdown(self, timeout_sec: Optional[float] = None) -> bool:
+        """Stop both executors and wait for the rest thread."""
+        self._stop.set()
+        done = self.hot.shutdown(timeout_sec)
+        done = self.rest.shutdown(timeout_sec) and done
+        if self._rest_thread.is_alive():
+            self._rest_thread.join(timeout_sec)
         return done

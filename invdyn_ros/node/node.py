@@ -5,25 +5,27 @@ invdyn_node: feed-forward joint torques from JointState, desired accelerations a
 For every accepted ``joint_states`` message the node publishes, in its callback,
 τ = M(θ)θ̈_d + c(θ, θ̇) + g(θ) + J_tipᵀ F_tip on ``feedforward_torques`` (sensor_msgs/JointState,
 ``effort`` in ``joints`` order, the input's stamp), θ̈_d and F_tip being zero when absent or
-older than their timeouts. Model (re)builds and parameter changes run on a worker thread (see
-:class:`invdyn_ros.executor.HotPathExecutor`), so they never block a torque.
+older than their timeouts. The three inputs arrive as CDR bytes and the answers leave as bytes
+(:class:`invdyn_ros.live.torque_path.TorquePath`); they run on the hot thread of
+:mod:`invdyn_ros.node.executor`, model (re)builds and parameter changes on another, and the URDF
+is parsed in a child process (:mod:`invdyn_ros.live.builder`), so a build never blocks a torque.
 """
 import dataclasses
 import sys
 import threading
 import time
-from typing import List, Optional, Tuple
+from typing import List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from invdyn_ros.errors import DynamicsError, StateError
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import settings as settings_mod
-from invdyn_ros.live.feedforward import Config, Refusal
+from invdyn_ros.live.builder import ModelBuilder
+from invdyn_ros.live.feedforward import Config
+from invdyn_ros.live.torque_path import TorquePath
+from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
 from invdyn_ros.node.diagnostics import Activity
-from invdyn_ros.node.executor import HotPathExecutor
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -34,7 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 NODE_NAME = 'inverse_dynamics'
@@ -42,6 +44,8 @@ WARN_PERIOD = 1.0
 """Seconds between two warnings about the same kind of refused message."""
 DIAGNOSTICS_PERIOD = 1.0
 """Seconds between two /diagnostics messages."""
+SWITCH_INTERVAL = 0.0005
+"""The process's GIL switch interval [s] (sys.setswitchinterval), set by main()."""
 
 
 class StartupError(RuntimeError):
@@ -78,14 +82,18 @@ class InverseDynamicsNode(Node):
         if isinstance(settings, str):
             raise StartupError(f'bad parameter: {settings}')
         self._settings = settings
-        self._config: Optional[Config] = None
         self._pending = None
-        self._out: Tuple = (None,) * 5
-        self._acc = None  # (receipt time [s], base model, a (n,))
-        self._wrench = None  # (receipt time [s], base model, frame or None, (m, f))
         self.activity = Activity(WARN_PERIOD)
+        self.path = TorquePath(self.activity, self._reject, self._publish)
+        self._builder = ModelBuilder()
         if settings.robot_description:
-            cfg = feedforward.load(settings)
+            # The child parses the URDF while this process loads the compiled kernels.
+            xml, kwargs = feedforward.model_arguments(settings)
+            self._builder.prefetch(xml, **kwargs)
+        feedforward.warm_up()
+        self._check_context()
+        if settings.robot_description:
+            cfg = feedforward.load(settings, build=self._builder)
             self._check_context()
             if isinstance(cfg, str):
                 raise StartupError(f'robot_description parameter does not load: {cfg}')
@@ -93,23 +101,25 @@ class InverseDynamicsNode(Node):
 
         self.hot_group = MutuallyExclusiveCallbackGroup()
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # rclpy's executor rebuilds its wait set in Python on every turn, at a cost per entity:
-        # the QoS-event handlers (one waitable each) are kept only on joint_states, where an
-        # incompatible publisher is the likely mistake, and diagnostics run on a thread.
+        # The fallback executor rebuilds its wait set in Python on every turn, at a cost per
+        # entity: the QoS-event handlers (one waitable each) are kept only on joint_states,
+        # where an incompatible publisher is the likely mistake, and diagnostics run on a
+        # thread. The inputs are taken as CDR bytes (raw) and answered with bytes.
         quiet_pub = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
         quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
-                     'callback_group': self.hot_group}
+                     'callback_group': self.hot_group, 'raw': True}
         self._pub = self.create_publisher(JointState, 'feedforward_torques', qos, **quiet_pub)
         self._cmd_pub = None
         if settings.effort_command_topic:
             self._cmd_pub = self.create_publisher(
                 Float64MultiArray, settings.effort_command_topic, qos, **quiet_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos,
-                                 callback_group=self.hot_group)
-        self.create_subscription(JointTrajectory, 'desired_accelerations', self._on_accel, qos,
+        self.create_subscription(JointState, 'joint_states', self.path.joint_state, qos,
+                                 callback_group=self.hot_group, raw=True)
+        self.create_subscription(JointTrajectory, 'desired_accelerations',
+                                 self.path.accelerations, qos, **quiet_sub)
+        self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
                                  **quiet_sub)
-        self.create_subscription(WrenchStamped, 'tip_wrench', self._on_wrench, qos, **quiet_sub)
         # Following the topic is decided once: a node started with a description never
         # switches to whatever robot_state_publisher happens to latch.
         self._follows_topic = not settings.robot_description
@@ -117,8 +127,6 @@ class InverseDynamicsNode(Node):
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
             self.create_subscription(String, 'robot_description', self._on_description, latched)
-            feedforward.warm_up()
-            self._check_context()
             self.get_logger().info('robot_description parameter empty: waiting for the '
                                    'robot_description topic')
         self._diag_stop = threading.Event()
@@ -131,12 +139,17 @@ class InverseDynamicsNode(Node):
     @property
     def config(self) -> Optional[Config]:
         """Return the configuration the torque path uses now (None before a model)."""
-        return self._config
+        return self.path.config
 
     def _install(self, cfg: Config, source: str) -> None:
-        self._config = cfg  # one reference: the torque path sees the old or the new, whole
+        self.path.config = cfg  # one reference: the torque path sees the old or the new, whole
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
                                f'{", ".join(cfg.joints)}')
+
+    def _publish(self, torques: bytes, command: Optional[bytes]) -> None:
+        self._pub.publish(torques)
+        if command is not None:
+            self._cmd_pub.publish(command)
 
     # ------------------------------------------------------------------ refusals
     def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
@@ -147,131 +160,17 @@ class InverseDynamicsNode(Node):
         log = self.get_logger().error if error else self.get_logger().warning
         log(f'refused a {topic} message ({key}): {detail}{more}')
 
-    # ------------------------------------------------------------------ the torque path
-    def _on_joint_state(self, msg: JointState) -> None:
-        self.activity.counts['joint_states'] += 1
-        now = time.monotonic()
-        self.activity.last['joint_states'] = now
-        cfg = self._config
-        if cfg is None:
-            self._reject('joint_states', 'no_model', 'no robot model yet (waiting for '
-                         'robot_description)')
-            return
-        names = msg.name
-        key = tuple(names)
-        plan = cfg.js_plans.get(key)
-        if plan is None:
-            plan = feedforward.joint_state_plan(cfg, key)
-        if plan.__class__ is Refusal:
-            self._reject('joint_states', plan.key, plan.detail)
-            return
-        pos, vel = msg.position, msg.velocity
-        n = len(names)
-        if len(pos) != n or len(vel) not in (0, n):
-            self._reject('joint_states', 'length_mismatch', f'{n} names, {len(pos)} positions, '
-                         f'{len(vel)} velocities')
-            return
-        q, v = cfg.q, cfg.v
-        np.frombuffer(pos, dtype=np.float64).take(plan, out=q)
-        if len(vel):
-            np.frombuffer(vel, dtype=np.float64).take(plan, out=v)
-        else:
-            v.fill(0.0)
-        settings = cfg.settings
-        acc = self._acc
-        a = cfg.a_zero
-        if (acc is not None and acc[1] is cfg.base_model
-                and now - acc[0] <= settings.acceleration_timeout):
-            a = acc[2]
-        wr = self._wrench
-        try:
-            w = None
-            if (wr is not None and wr[1] is cfg.base_model
-                    and now - wr[0] <= settings.wrench_timeout):
-                w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
-                if w is None:
-                    return
-            tau = cfg.model.inverse_dynamics(q, v, a, w)
-        except StateError:
-            self._reject('joint_states', 'nonfinite', feedforward.nonfinite_joints(
-                names, plan, q, v))
-            return
-        except DynamicsError as err:
-            self._reject('joint_states', 'overflow', str(err))
-            return
-        out_cfg, out, out_view, cmd, cmd_view = self._out
-        if out_cfg is not cfg:
-            out_cfg, out, out_view, cmd, cmd_view = self._out = self._output_messages(cfg)
-        tau.take(cfg.out_index, out=out_view)
-        out.header.stamp = msg.header.stamp
-        self._pub.publish(out)
-        if cmd is not None:
-            cmd_view[:] = out_view
-            self._cmd_pub.publish(cmd)
-        self.activity.counts['feedforward_torques'] += 1
-
-    def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
-                       w: np.ndarray) -> Optional[np.ndarray]:
-        # A wrench accepted in another frame is re-expressed at the current θ; should that
-        # overflow, the fault is the wrench's, and numpy must not print warnings at 1 kHz.
-        with np.errstate(all='ignore'):
-            w_tip = cfg.model.wrench_to_tip(q, w, frame)
-        if np.isfinite(w_tip).all():
-            return w_tip
-        self._reject('tip_wrench', 'overflow', f'the wrench in {frame} re-expressed at the tip '
-                     'is not finite; the joint state is not answered')
-        return None
-
-    def _output_messages(self, cfg: Config) -> Tuple:
-        # Reused messages: the torque path writes into their own array.array through a numpy
-        # view, and publish() serialises a copy, so no message is built per JointState.
-        n = len(cfg.joints)
-        out = JointState(name=list(cfg.joints), effort=[0.0] * n)
-        out_view = np.frombuffer(out.effort, dtype=np.float64)
-        cmd = cmd_view = None
-        if self._cmd_pub is not None:
-            cmd = Float64MultiArray(data=[0.0] * n)
-            cmd.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
-            cmd_view = np.frombuffer(cmd.data, dtype=np.float64)
-        return cfg, out, out_view, cmd, cmd_view
-
-    def _accept(self, topic: str, parse, msg):
-        """Return (receipt time, config, parsed input), or None for a refused (counted) one."""
-        cfg = self._config
-        if cfg is None:
-            self._reject(topic, 'no_model', 'no robot model yet')
-            return None
-        got = parse(cfg, msg)
-        if got.__class__ is Refusal:
-            self._reject(topic, got.key, got.detail)
-            return None
-        now = time.monotonic()
-        self.activity.last[topic] = now
-        self.activity.counts[topic] += 1
-        return now, cfg, got
-
-    def _on_accel(self, msg: JointTrajectory) -> None:
-        held = self._accept('desired_accelerations', feedforward.accelerations, msg)
-        if held is not None:
-            now, cfg, a = held
-            self._acc = (now, cfg.base_model, a)
-
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        held = self._accept('tip_wrench', feedforward.wrench, msg)
-        if held is not None:
-            now, cfg, got = held
-            self._wrench = (now, cfg.base_model, got[0], got[1])
-
     # ------------------------------------------------------------------ model reloads (worker)
     def _on_description(self, msg: String) -> None:
         self.activity.counts['robot_description'] += 1
         if self._settings.robot_description:
             self.get_logger().info('robot_description topic ignored: the parameter is set')
             return
-        cur = self._config
+        cur = self.config
         if cur is not None and msg.data == cur.settings.robot_description:
             return
-        cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data))
+        cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data),
+                               build=self._builder)
         if isinstance(cfg, str):
             kept = 'the running model stays' if cur else 'still no model'
             self._reject('robot_description', 'invalid', f'{cfg}; {kept}', error=True)
@@ -302,13 +201,13 @@ class InverseDynamicsNode(Node):
             return SetParametersResult(successful=False, reason=(
                 'robot_description cannot be emptied: this node was started with one '
                 'and does not follow the robot_description topic'))
-        cur = self._config
+        cur = self.config
         xml = settings.robot_description or (cur.settings.robot_description if cur else '')
         cfg = None
         if xml:
             same = cur is not None and cur.settings.robot_description == xml
             cfg = feedforward.load(dataclasses.replace(settings, robot_description=xml),
-                                   cur.base_model if same else None)
+                                   cur.base_model if same else None, build=self._builder)
             if isinstance(cfg, str):
                 kept = 'the running model stays' if cur else 'still no model'
                 self._reject('robot_description', 'invalid',
@@ -332,6 +231,9 @@ class InverseDynamicsNode(Node):
         if stop is not None:
             stop.set()
             self._diag_thread.join()
+        builder = getattr(self, '_builder', None)
+        if builder is not None:
+            builder.close()
         super().destroy_node()
 
     # ------------------------------------------------------------------ diagnostics (thread)
@@ -352,7 +254,7 @@ class InverseDynamicsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
-        status = self.activity.status(self.get_fully_qualified_name(), self._config, now)
+        status = self.activity.status(self.get_fully_qualified_name(), self.config, now)
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(diag)
@@ -370,12 +272,15 @@ def main(args=None) -> int:
                     'robot_description topic instead.')
         print(f'invdyn_node: {err}{hint}', file=sys.stderr)
         return 2
+    # Python hands the GIL between threads every 5 ms by default; the parameter and diagnostics
+    # threads then could hold a joint state back that long. 0.5 ms keeps it under a period.
+    sys.setswitchinterval(SWITCH_INTERVAL)
     node = executor = None
     rc = 0
     try:
         node = InverseDynamicsNode()
-        executor = HotPathExecutor(node.hot_group, logger_name=node.get_logger().name)
-        executor.add_node(node)
+        executor = executors.make(node)
+        node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

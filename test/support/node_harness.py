@@ -2,10 +2,11 @@
 """
 Test harness for invdyn_node (a helper module: pytest does not collect it).
 
-:class:`Harness` runs an InverseDynamicsNode in-process on its own rclpy Context (spun by the
-node's HotPathExecutor in a thread) next to a peer node that talks to it over real DDS: it
-publishes joint states, desired accelerations, wrenches and robot descriptions, collects the
-answers by header stamp and sets parameters through the node's parameter services.
+:class:`Harness` runs an InverseDynamicsNode in-process on its own rclpy Context (spun in a
+thread by the executor :data:`EXECUTOR` names, as invdyn_node would) next to a peer node that
+talks to it over real DDS: it publishes joint states, desired accelerations, wrenches and robot
+descriptions, collects the answers by header stamp and sets parameters through the node's
+parameter services. test/node/conftest.py runs every node test once per executor kind.
 """
 import itertools
 import os
@@ -15,7 +16,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from invdyn_ros.node.executor import HotPathExecutor
+from invdyn_ros.node import executor as executors
 from invdyn_ros.node.node import InverseDynamicsNode
 import numpy as np
 import rclpy
@@ -37,6 +38,9 @@ NAMES = [f'joint{i}' for i in range(1, 8)]
 """Its joints, in model order."""
 Q = [0.1, -0.4, 0.2, -1.9, 0.1, 1.6, 0.7]
 """A pose of it [rad]."""
+
+EXECUTOR: Optional[str] = None
+"""The executor kind harnesses spin their node with (None: what invdyn_node would choose)."""
 
 Stamp = Tuple[int, int]
 _harnesses = itertools.count()
@@ -96,8 +100,7 @@ class Harness:
             self.peer.create_subscription(Float64MultiArray, command_topic, self._on_cmd, qos)
         self.params = AsyncParameterClient(self.peer, 'inverse_dynamics')
         self._stamp = 1000
-        self.node_exec = HotPathExecutor(self.node.hot_group, context=context)
-        self.node_exec.add_node(self.node)
+        self.node_exec = executors.make(self.node, EXECUTOR, context=context)
         self.peer_exec = SingleThreadedExecutor(context=context)
         self.peer_exec.add_node(self.peer)
         self._threads = [threading.Thread(target=ex.spin, daemon=True)

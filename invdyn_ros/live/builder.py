@@ -1,0 +1,172 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+Build a RobotModel from URDF text in a child process: the node never loads the URDF reader.
+
+The URDF reader (yourdfpy, which imports trimesh, scipy and networkx) costs the node ~100 MB
+that it never uses once the model exists, and a parse holds the GIL for tens of milliseconds
+at a time, which would hold up the torque thread. So :class:`ModelBuilder` runs
+``python -m invdyn_ros.live.builder``: the child parses and checks the URDF with
+:func:`invdyn_ros.description.urdf.model_from_urdf_string` (every check of
+``RobotModel.from_urdf_string``, the same function) and returns the model's constructor
+arguments; the parent builds the RobotModel from them. A refused URDF raises the same exception
+with the same message; Python warnings the loader gives are given again in the parent. When no
+child can be started (no interpreter on disk) the build runs in this process instead.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import pickle
+import subprocess
+import sys
+import threading
+from typing import Any, Dict, Optional, Tuple, TYPE_CHECKING
+import warnings
+
+if TYPE_CHECKING:
+    from invdyn_ros.core.model import RobotModel
+
+BUILD_TIMEOUT = 120.0
+"""Seconds a child may take before it is killed and the build refused."""
+_PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
+
+
+class _Arguments:
+    """Stands in for RobotModel in the child: keeps the keyword arguments it is built with."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        self.kwargs = kwargs
+
+
+def _key(xml: Any, kwargs: Dict[str, Any]) -> Tuple:
+    return (xml, tuple(sorted((k, repr(v)) for k, v in kwargs.items())))
+
+
+class _Build:
+    """One child process building one model; :meth:`result` waits for it."""
+
+    def __init__(self, xml: Any, kwargs: Dict[str, Any]) -> None:
+        env = dict(os.environ)
+        env['PYTHONPATH'] = os.pathsep.join(
+            [_PACKAGE_ROOT] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+        # A session of its own: Ctrl-C in the node's terminal stops the node, which ends this.
+        self.proc = subprocess.Popen(
+            [sys.executable, '-m', 'invdyn_ros.live.builder'], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+        self.request = pickle.dumps((xml, kwargs))
+        self._done: Optional[Tuple] = None
+        self._lock = threading.Lock()
+
+    def result(self) -> Tuple:
+        """Return ('ok', constructor kwargs, warnings) or ('error', exception, warnings)."""
+        with self._lock:
+            if self._done is None:
+                self._done = self._wait()
+            return self._done
+
+    def _wait(self) -> Tuple:
+        try:
+            out, err = self.proc.communicate(self.request, timeout=BUILD_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.communicate()
+            return 'error', RuntimeError(
+                f'the model build took longer than {BUILD_TIMEOUT:g} s and was stopped'), []
+        if self.proc.returncode != 0 or not out:
+            tail = err.decode('utf-8', 'replace').strip().splitlines()[-3:]
+            return 'error', RuntimeError(
+                f'the model builder process exited with status {self.proc.returncode}: '
+                + ' | '.join(tail)), []
+        return pickle.loads(out)  # our own child's answer: trusted
+
+    def cancel(self) -> None:
+        """Stop the child if it still runs."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+class ModelBuilder:
+    """
+    ``RobotModel.from_urdf_string`` in a child process, callable like it.
+
+    :meth:`prefetch` starts a build early (the node does while its kernels load); the next call
+    with the same arguments takes that build's result. Thread-safe.
+    """
+
+    def __init__(self) -> None:
+        self._pending: Optional[Tuple[Tuple, _Build]] = None
+        self._lock = threading.Lock()
+        self.in_process = False
+        """True once starting a child failed: builds then run in this process."""
+
+    def prefetch(self, xml: Any, **kwargs: Any) -> None:
+        """Start building the model of ``xml`` now (see :meth:`__call__`)."""
+        build = self._start(xml, kwargs)
+        if build is not None:
+            with self._lock:
+                if self._pending is not None:
+                    self._pending[1].cancel()
+                self._pending = (_key(xml, kwargs), build)
+
+    def __call__(self, xml: Any, **kwargs: Any) -> RobotModel:
+        """Return the model of ``xml``; raise what RobotModel.from_urdf_string raises."""
+        from invdyn_ros.core.model import RobotModel
+        key = _key(xml, kwargs)
+        with self._lock:
+            pending, self._pending = self._pending, None
+        if pending is not None and pending[0] != key:
+            pending[1].cancel()
+            pending = None
+        build = pending[1] if pending is not None else self._start(xml, kwargs)
+        if build is None:
+            return RobotModel.from_urdf_string(xml, **kwargs)
+        status, value, caught = build.result()
+        for message in caught:
+            warnings.warn(message, stacklevel=2)
+        if status == 'error':
+            raise value
+        return RobotModel(**value)
+
+    def close(self) -> None:
+        """Stop a prefetched build nobody asked for."""
+        with self._lock:
+            pending, self._pending = self._pending, None
+        if pending is not None:
+            pending[1].cancel()
+
+    def _start(self, xml: Any, kwargs: Dict[str, Any]) -> Optional[_Build]:
+        if self.in_process:
+            return None
+        try:
+            return _Build(xml, kwargs)
+        except OSError:
+            self.in_process = True
+            return None
+
+
+def _child() -> int:
+    """Read (xml, kwargs) from stdin, write the pickled answer to stdout."""
+    out = os.fdopen(os.dup(1), 'wb')
+    os.dup2(2, 1)  # anything a library prints goes to stderr, not into the answer
+    xml, kwargs = pickle.loads(sys.stdin.buffer.read())
+    from invdyn_ros.description.urdf import model_from_urdf_string
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        try:
+            answer = ('ok', model_from_urdf_string(_Arguments, xml, **kwargs).kwargs)
+        except Exception as err:  # noqa: B902 - handed to the parent, which raises it
+            answer = ('error', err)
+    found = [w.message for w in caught]
+    try:
+        data = pickle.dumps(answer + (found,))
+    except Exception as err:  # noqa: B902 - an exception or warning pickle cannot carry
+        data = pickle.dumps(('error', RuntimeError(f'{type(answer[1]).__name__}: '
+                                                   f'{answer[1]}; ({err})'), []))
+    out.write(data)
+    out.close()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(_child())

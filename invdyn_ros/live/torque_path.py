@@ -1,0 +1,316 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node's per-message work on raw CDR bytes: decode, check, compute, encode (no rclpy).
+
+Each input topic's message layout is walked once (:mod:`invdyn_ros.live.cdr`, every length
+checked) and cached per configuration together with what follows from it: the joint-name plan
+or the refusal the layout earns (a repeated or missing name, arrays of the wrong length). A
+message with a known layout costs a few byte-slice compares, numpy gathers into the
+configuration's buffers, one compiled RNEA call and the copy of the answer's bytes. Refusals
+carry the keys of the README's table; malformed bytes are refused as ``malformed``.
+
+A later consumer of the same joint states (issue 14's momentum observer) hooks in after the
+torques: :class:`JointStateEntry` also locates the measured ``effort`` of the message.
+"""
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, NamedTuple, Optional, Tuple, Union
+
+from invdyn_ros.errors import DynamicsError, StateError
+from invdyn_ros.live import cdr
+from invdyn_ros.live.feedforward import Config
+from invdyn_ros.live.joint_map import listed
+import numpy as np
+
+MAX_ACCELERATION = 1e6
+"""Largest |θ̈_d| [rad/s² | m/s²] accepted: beyond it the torques overflow, not move a robot."""
+MAX_WRENCH = 1e9
+"""Largest |component| of a tip wrench [N m | N] accepted, for the same reason."""
+_M_F = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
+"""WrenchStamped carries (force, torque); invdyn_ros orders wrenches (m, f)."""
+
+
+class Refusal(NamedTuple):
+    """Why a message is refused: a counter ``key`` and a human ``detail``."""
+
+    key: str
+    detail: str
+
+
+class JointStateEntry(NamedTuple):
+    """A JointState layout and what the configuration makes of it."""
+
+    layout: cdr.Layout
+    names: Tuple[str, ...]
+    refusal: Optional[Refusal]
+    take: Optional[np.ndarray]
+    """For each model joint, its index in ``names``."""
+    position: cdr.Array
+    velocity: cdr.Array
+    effort: cdr.Array
+
+
+class AccelEntry(NamedTuple):
+    """A JointTrajectory layout: its model joints and where points[0].accelerations are."""
+
+    layout: cdr.Layout
+    names: Tuple[str, ...]
+    refusal: Optional[Refusal]
+    dst: np.ndarray
+    src: np.ndarray
+    values: Optional[cdr.Array]
+    scratch: np.ndarray
+
+
+class WrenchEntry(NamedTuple):
+    """A WrenchStamped layout: its frame (None: the tip) or the frame's refusal."""
+
+    layout: cdr.Layout
+    frame: Optional[str]
+    refusal: Optional[Refusal]
+    offset: int
+
+
+def joint_state_entry(cfg: Config, buf: bytes) -> Union[JointStateEntry, Refusal]:
+    """Return the (cached) entry of a JointState's layout, or the Refusal of malformed bytes."""
+    entry = cfg.js_layouts.find(buf)
+    if entry is not None:
+        return entry
+    try:
+        js = cdr.joint_state(buf)
+    except cdr.CdrError as err:
+        return Refusal('malformed', str(err))
+    plan = cfg.names(js.names)
+    pos, vel, eff = (js.arrays[f] for f in cdr.JOINT_FIELDS)
+    n = len(js.names)
+    refusal = None
+    if plan.duplicate is not None:
+        refusal = Refusal('duplicate_name', f"name '{plan.duplicate[:100]}' repeats")
+    elif plan.missing:
+        refusal = Refusal('missing_joint',
+                          f'model joint(s) {listed(plan.missing)} missing from name')
+    elif pos.count != n or vel.count not in (0, n):
+        refusal = Refusal('length_mismatch', f'{n} names, {pos.count} positions, '
+                                             f'{vel.count} velocities')
+    return cfg.js_layouts.add(JointStateEntry(js.layout, js.names, refusal, plan.take, pos,
+                                              vel, eff))
+
+
+def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
+    """Return the (cached) entry of a JointTrajectory's layout, or the Refusal of bad bytes."""
+    entry = cfg.acc_layouts.find(buf)
+    if entry is not None:
+        return entry
+    try:
+        tr = cdr.joint_trajectory(buf)
+    except cdr.CdrError as err:
+        return Refusal('malformed', str(err))
+    names, values = tr.names, tr.accelerations
+    plan = cfg.names(names)
+    refusal = None
+    if values is None:
+        refusal = Refusal('malformed', 'no points')
+    elif values.count != len(names):
+        refusal = Refusal('malformed', f'points[0].accelerations has {values.count} values '
+                                       f'for {len(names)} joint_names')
+    elif plan.duplicate is not None:
+        refusal = Refusal('malformed', f"joint_names: '{plan.duplicate[:100]}' repeats")
+    elif not plan.dst.size:
+        refusal = Refusal('malformed', f'joint_names [{listed(names)}] name no model joint')
+    return cfg.acc_layouts.add(AccelEntry(tr.layout, names, refusal, plan.dst, plan.src,
+                                          values, np.zeros(plan.src.size)))
+
+
+def wrench_entry(cfg: Config, buf: bytes) -> Union[WrenchEntry, Refusal]:
+    """Return the (cached) entry of a WrenchStamped's layout, or the Refusal of bad bytes."""
+    entry = cfg.wrench_layouts.find(buf)
+    if entry is not None:
+        return entry
+    try:
+        wl = cdr.wrench_stamped(buf)
+    except cdr.CdrError as err:
+        return Refusal('malformed', str(err))
+    frame: Optional[str] = wl.frame_id
+    refusal = None
+    if frame in ('', cfg.model.tip_link):
+        frame = None
+    elif frame not in cfg.frames:
+        refusal = Refusal('unknown_frame', f"frame_id '{frame}' is not a link of the model")
+    return cfg.wrench_layouts.add(WrenchEntry(wl.layout, frame, refusal, wl.offset))
+
+
+def nonfinite_joints(names, take: np.ndarray, q: np.ndarray, v: np.ndarray) -> str:
+    """Name the model joints whose position or velocity is NaN/inf (for the warning)."""
+    bad = [names[take[k]] for k in range(len(take))
+           if not (np.isfinite(q[k]) and np.isfinite(v[k]))]
+    if not bad:
+        return 'positions and velocities are finite, a value computed from them is not'
+    return f'position/velocity of {listed(bad)} are NaN or inf'
+
+
+class TorquePath:
+    """
+    The three input callbacks of invdyn_node and the answers they publish, on CDR bytes.
+
+    ``activity`` has the counters (``counts``, ``last``) the diagnostics read; ``reject(topic,
+    key, detail)`` counts and logs a refusal; ``publish(torques, command)`` sends the answer's
+    bytes (``command`` None without an effort_command_topic). :attr:`config` is swapped whole
+    by the node; all three callbacks run on one thread.
+    """
+
+    def __init__(self, activity: Any, reject: Callable[[str, str, str], None],
+                 publish: Callable[[bytes, Optional[bytes]], None]) -> None:
+        self.activity = activity
+        self.reject = reject
+        self.publish = publish
+        self.config: Optional[Config] = None
+        # Latest accepted inputs: (receipt time [s], the base model they were checked against,
+        # ...). A new URDF drops them; a payload change keeps them.
+        self._acc: Optional[Tuple[float, Any, np.ndarray]] = None
+        self._wrench: Optional[Tuple[float, Any, Optional[str], np.ndarray]] = None
+
+    # ------------------------------------------------------------------ joint states
+    def joint_state(self, buf: bytes) -> None:
+        """Answer one sensor_msgs/JointState (CDR bytes) with the torques, or refuse it."""
+        activity = self.activity
+        activity.counts['joint_states'] += 1
+        now = time.monotonic()
+        activity.last['joint_states'] = now
+        cfg = self.config
+        if cfg is None:
+            self.reject('joint_states', 'no_model', 'no robot model yet (waiting for '
+                        'robot_description)')
+            return
+        entry = joint_state_entry(cfg, buf)
+        if entry.__class__ is Refusal:
+            self.reject('joint_states', entry.key, entry.detail)
+            return
+        if entry.refusal is not None:
+            self.reject('joint_states', entry.refusal.key, entry.refusal.detail)
+            return
+        q, v, dtype, take = cfg.q, cfg.v, entry.layout.dtype, entry.take
+        pos, vel = entry.position, entry.velocity
+        np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
+        if vel.count:
+            np.frombuffer(buf, dtype, vel.count, vel.offset).take(take, out=v)
+        else:
+            v.fill(0.0)
+        settings = cfg.settings
+        a = cfg.a_zero
+        acc = self._acc
+        if (acc is not None and acc[1] is cfg.base_model
+                and now - acc[0] <= settings.acceleration_timeout):
+            a = acc[2]
+        wr = self._wrench
+        try:
+            w = None
+            if (wr is not None and wr[1] is cfg.base_model
+                    and now - wr[0] <= settings.wrench_timeout):
+                w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
+                if w is None:
+                    return
+            tau = cfg.model.inverse_dynamics(q, v, a, w)
+        except StateError:
+            self.reject('joint_states', 'nonfinite', nonfinite_joints(entry.names, take, q, v))
+            return
+        except DynamicsError as err:
+            self.reject('joint_states', 'overflow', str(err))
+            return
+        out = cfg.torques
+        tau.take(cfg.out_index, out=out.values)
+        command = None
+        if cfg.command is not None:
+            np.copyto(cfg.command.values, out.values)
+            command = cfg.command.message()
+        self.publish(out.message(cdr.stamp(buf, entry.layout)), command)
+        activity.counts['feedforward_torques'] += 1
+
+    def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
+                       w: np.ndarray) -> Optional[np.ndarray]:
+        # A wrench accepted in another frame is re-expressed at the current θ; should that
+        # overflow, the fault is the wrench's, and numpy must not print warnings at 1 kHz.
+        with np.errstate(all='ignore'):
+            w_tip = cfg.model.wrench_to_tip(q, w, frame)
+        if np.isfinite(w_tip).all():
+            return w_tip
+        self.reject('tip_wrench', 'overflow', f'the wrench in {frame} re-expressed at the tip '
+                    'is not finite; the joint state is not answered')
+        return None
+
+    # ------------------------------------------------------------------ held inputs
+    def _config_for(self, topic: str) -> Optional[Config]:
+        cfg = self.config
+        if cfg is None:
+            self.reject(topic, 'no_model', 'no robot model yet')
+        return cfg
+
+    def _accepted(self, topic: str) -> float:
+        now = time.monotonic()
+        self.activity.last[topic] = now
+        self.activity.counts[topic] += 1
+        return now
+
+    def accelerations(self, buf: bytes) -> None:
+        """Hold θ̈_d from a trajectory_msgs/JointTrajectory (CDR bytes), or refuse it."""
+        topic = 'desired_accelerations'
+        cfg = self._config_for(topic)
+        if cfg is None:
+            return
+        entry = accel_entry(cfg, buf)
+        refusal = entry if entry.__class__ is Refusal else (
+            entry.refusal or self._check_accelerations(cfg, buf, entry))
+        if refusal is not None:
+            self.reject(topic, refusal.key, refusal.detail)
+            return
+        self._acc = (self._accepted(topic), cfg.base_model, cfg.held_a)
+
+    @staticmethod
+    def _check_accelerations(cfg: Config, buf: bytes, entry: AccelEntry) -> Optional[Refusal]:
+        given, values = entry.scratch, entry.values
+        np.frombuffer(buf, entry.layout.dtype, values.count, values.offset).take(
+            entry.src, out=given)
+        largest = np.abs(given).max()
+        if not largest <= MAX_ACCELERATION:  # NaN compares false: caught here too
+            finite = np.isfinite(given)
+            if not finite.all():
+                bad = [entry.names[entry.src[k]] for k in np.flatnonzero(~finite)]
+                return Refusal('nonfinite', f'accelerations of {listed(bad)} are NaN or inf')
+            return Refusal('overflow', f'an acceleration exceeds {MAX_ACCELERATION:g} '
+                                       f'(largest {largest:g})')
+        # Written only once accepted: the held θ̈_d of a refused message stays as it was.
+        held = cfg.held_a
+        held.fill(0.0)
+        held[entry.dst] = given
+        return None
+
+    def wrench(self, buf: bytes) -> None:
+        """Hold F_tip from a geometry_msgs/WrenchStamped (CDR bytes), or refuse it."""
+        topic = 'tip_wrench'
+        cfg = self._config_for(topic)
+        if cfg is None:
+            return
+        if cfg.model.tip_link is None:
+            self.reject(topic, 'no_tip_link',
+                        'tip_link is not set, so a tip wrench has nowhere to act')
+            return
+        entry = wrench_entry(cfg, buf)
+        if entry.__class__ is Refusal:
+            self.reject(topic, entry.key, entry.detail)
+            return
+        w = cfg.w_scratch
+        np.frombuffer(buf, entry.layout.dtype, 6, entry.offset).take(_M_F, out=w)
+        largest = np.abs(w).max()
+        refusal = entry.refusal
+        if not largest <= MAX_WRENCH:  # NaN compares false: caught here too
+            if np.isfinite(w).all():
+                refusal = Refusal('overflow', f'wrench (torque, force) {w.tolist()} exceeds '
+                                              f'{MAX_WRENCH:g} in a component')
+            else:
+                refusal = Refusal('nonfinite',
+                                  f'wrench (torque, force) {w.tolist()} has NaN or inf')
+        if refusal is not None:
+            self.reject(topic, refusal.key, refusal.detail)
+            return
+        np.copyto(cfg.held_w, w)
+        self._wrench = (self._accepted(topic), cfg.base_model, entry.frame, cfg.held_w)

@@ -1,0 +1,15 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""rclpy Contexts for tests (a helper module; rclpy is imported only when one is made)."""
+from typing import Any, Iterator
+
+
+def fresh_context() -> Iterator[Any]:
+    """Yield an initialised rclpy Context of its own; it is shut down afterwards."""
+    import rclpy
+    from rclpy.context import Context
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
