@@ -1,7 +1,10 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """invdyn_node in-process over real DDS: every kind of bad input is refused, counted, survived."""
+import struct
+
 from diagnostic_msgs.msg import DiagnosticStatus
 from invdyn_ros import RobotModel
+from invdyn_ros.bag.bagio import ros2_typestore
 from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory, wrench_msg
 import numpy as np
 import pytest
@@ -66,6 +69,72 @@ def test_refusals_warn_once_per_second_naming_the_fault(module_context, capfd):
                 if 'refused a joint_states message (nonfinite)' in line]
     assert 1 <= len(warnings) <= 2, err  # throttled; a second may start inside the burst
     assert 'joint2' in warnings[0] and 'NaN' in warnings[0] and 'WARN' in warnings[0]
+
+
+def patched(buf: bytes, offset: int, value: bytes) -> bytes:
+    """Return ``buf`` with ``value`` written at ``offset``."""
+    return buf[:offset] + value + buf[offset + len(value):]
+
+
+def cdr(msgtype: str, **fields) -> bytes:
+    """Return a message serialised by rosbags (an independent CDR writer)."""
+    store = ros2_typestore()
+    types = store.types
+    stamp = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=3, nanosec=0),
+        frame_id=fields.pop('frame_id', ''))
+    return bytes(store.serialize_cdr(types[msgtype](header=stamp, **fields), msgtype))
+
+
+def joint_state_cdr(position, names=NAMES) -> bytes:
+    """Return a JointState's CDR bytes."""
+    return cdr('sensor_msgs/msg/JointState', name=list(names), position=np.array(position),
+               velocity=np.zeros(0), effort=np.zeros(0))
+
+
+# A good state, then broken by hand. Offsets: encapsulation (4), stamp (8), frame_id '' (length
+# 4 + NUL, padded: 20), name count (4), then each 'jointN' as length (4) + 7 bytes, padded to
+# 12; positions count at 108, values from 116.
+GOOD = joint_state_cdr(Q)
+MALFORMED_STATES = {
+    'truncated': (GOOD[:-5], 'malformed'),
+    'name_length_past_the_end': (patched(GOOD, 36, struct.pack('<I', 2 ** 30)), 'malformed'),
+    'name_not_utf8': (patched(GOOD, 28, b'\xff\xfe'), 'malformed'),
+    'names_past_the_end': (patched(GOOD, 20, struct.pack('<I', 10 ** 9)), 'malformed'),
+    'positions_past_the_end': (patched(GOOD, 108, struct.pack('<I', 10 ** 6)), 'malformed'),
+    'header_only': (GOOD[:12], 'malformed'),
+    'not_plain_cdr': (b'\x00\x07' + GOOD[2:], 'malformed'),
+    # Well-formed CDR with a sequence longer than the joint count: the length check refuses it.
+    'more_positions_than_names': (joint_state_cdr(Q + [0.5]), 'length_mismatch'),
+}
+
+
+@pytest.mark.parametrize('case', sorted(MALFORMED_STATES))
+def test_malformed_cdr_joint_state_published_as_bytes(arm, case):
+    buf, key = MALFORMED_STATES[case]
+    arm.refused(lambda: arm.pub_js.publish(buf), f'joint_states/{key}', NAMES, Q)
+
+
+def test_malformed_cdr_on_the_other_inputs(arm, model):
+    types = ros2_typestore().types
+    point = types['trajectory_msgs/msg/JointTrajectoryPoint'](
+        positions=np.zeros(0), velocities=np.zeros(0), accelerations=np.ones(7),
+        effort=np.zeros(0), time_from_start=types['builtin_interfaces/msg/Duration'](
+            sec=0, nanosec=0))
+    trajectory_bytes = cdr('trajectory_msgs/msg/JointTrajectory', joint_names=NAMES,
+                           points=[point])
+    vec = types['geometry_msgs/msg/Vector3']
+    wrench_bytes = cdr('geometry_msgs/msg/WrenchStamped', frame_id='tool0', wrench=types[
+        'geometry_msgs/msg/Wrench'](force=vec(1.0, 2.0, 3.0), torque=vec(0.0, 0.0, 0.0)))
+    cases = [(arm.pub_acc, trajectory_bytes[:-6], 'desired_accelerations/malformed'),
+             (arm.pub_acc, patched(trajectory_bytes, 108, struct.pack('<I', 10 ** 7)),
+              'desired_accelerations/malformed'),
+             (arm.pub_wrench, wrench_bytes[:-8], 'tip_wrench/malformed'),
+             (arm.pub_wrench, patched(wrench_bytes, 16, b'\xc3\x28'), 'tip_wrench/malformed')]
+    for pub, buf, key in cases:
+        arm.refused(lambda: pub.publish(buf), key, NAMES, Q)
+    good = arm.answers[max(arm.answers)]
+    np.testing.assert_allclose(good.effort, model.gravity_torques(Q), atol=1e-12)
 
 
 def accel_publisher(h: Harness, msg: JointTrajectory):

@@ -102,9 +102,14 @@ def test_console_script_with_params_files_and_clean_shutdown(ros_context, tmp_pa
     peer = Peer(ros_context, ns)
     try:
         answer = peer.first_answer(proc)
+        maps = Path(f'/proc/{proc.pid}/maps').read_text()
     finally:
         peer.close()
         rc, out, err = stop(proc, sig)
+    # The URDF was parsed in a child process: the node never loaded the URDF reader (yourdfpy
+    # pulls in lxml and trimesh, whose extension modules would be mapped here).
+    for library in ('lxml', 'trimesh', 'shapely'):
+        assert f'/{library}' not in maps, library
     model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), atol=1e-12)
     assert list(answer.name) == NAMES
