@@ -3,8 +3,11 @@
 invdyn_play: publish a bag's messages with rclpy at their recorded timing.
 
 Messages go out as the serialized bytes stored in the bag (ROS 1 bags are converted to ROS 2
-CDR first), so no message is decoded on the way. The player sleeps until each message is due
-(no busy wait), prints a progress line to stderr and exits 0 once done or stopped by a signal.
+CDR first), so no message is decoded on the way. Before the first message the player waits (up
+to ``--wait-for-subscribers``, DEFAULT_WAIT by default) until every subscriber the graph knows
+of each played topic is matched, so that a running node loses nothing to discovery. It sleeps
+until each message is due (no busy wait), prints a progress line to stderr and exits 0 once
+done or stopped by a signal.
 """
 from __future__ import annotations
 
@@ -17,6 +20,8 @@ from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.errors import BagError
 import yaml
 
+DEFAULT_WAIT = 5.0
+"""Seconds the player waits by default for the subscribers of the played topics to match."""
 
 class Progress:
     """A progress line on stderr: redrawn in place on a terminal, every ~10 % otherwise."""
@@ -86,7 +91,7 @@ def play(args, stop) -> int:
                 message_class(meta.msgtype), name,
                 qos_profile(meta.latched, args.qos_reliability, override=overrides.get(name)))
         try:
-            _wait_for_subscribers(node, pubs, args.wait_for_subscribers, stop)
+            _wait_for_subscribers(node, pubs, args.wait_for_subscribers, stop, args.quiet)
             count = 0
             while not stop.is_set():
                 count += _play_once(reader, pubs, topics, args, stop)
@@ -100,19 +105,43 @@ def play(args, stop) -> int:
     return count
 
 
-def _wait_for_subscribers(node, pubs: dict, seconds: float, stop) -> None:
+def _unmatched(node, pubs: dict) -> list:
+    """Return 'topic (k of n)' for each topic whose known subscribers are not all matched."""
+    lonely = []
+    for topic, pub in pubs.items():
+        matched, known = pub.get_subscription_count(), node.count_subscribers(topic)
+        if matched == 0 or matched < known:
+            lonely.append(f'{topic} ({matched} of {max(known, 1)})')
+    return lonely
+
+
+def _wait_for_subscribers(node, pubs: dict, seconds: float, stop, quiet: bool) -> None:
+    """
+    Wait up to ``seconds`` until every played topic has all its subscribers matched.
+
+    A publisher whose subscriber has not matched it yet sends into the void: that is how a
+    replay into a running node lost its first messages. Matched here means the publisher counts
+    at least one subscription and as many as the ROS graph lists for the topic.
+    """
     if seconds <= 0:
         return
-    deadline = time.monotonic() + seconds
+    started = time.monotonic()
+    if not quiet:
+        print(f'[invdyn_play] waiting up to {seconds:g} s for the subscribers of '
+              f'{len(pubs)} topic(s) to match (--wait-for-subscribers)', file=sys.stderr)
     while not stop.is_set():
-        lonely = [t for t, p in pubs.items() if p.get_subscription_count() == 0]
+        lonely = _unmatched(node, pubs)
+        waited = time.monotonic() - started
         if not lonely:
+            if not quiet:
+                print(f'[invdyn_play] subscribers matched after {waited:.2f} s',
+                      file=sys.stderr)
             return
-        if time.monotonic() >= deadline:
-            print(f'[invdyn_play] no subscriber after {seconds:g} s on {", ".join(lonely)}; '
-                  'playing anyway', file=sys.stderr)
+        if waited >= seconds:
+            print(f'[invdyn_play] subscribers not all matched after {seconds:g} s: '
+                  f'{", ".join(lonely)}; playing anyway', file=sys.stderr)
             return
-        stop.wait(0.05)
+        stop.wait(0.02)
 
 
 def _play_once(reader: BagReader, pubs: dict, topics: Sequence[str], args, stop) -> int:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.play import play
+from invdyn_ros.bag.play import DEFAULT_WAIT, play
 from invdyn_ros.errors import BagError
 
 
@@ -26,8 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--qos-profile-overrides-path', metavar='FILE',
                    help='YAML {topic: {reliability, durability, history, depth}} as for '
                    'ros2 bag play')
-    p.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='S',
-                   help='wait up to S seconds until every played topic has a subscriber')
+    p.add_argument('--wait-for-subscribers', type=float, default=DEFAULT_WAIT, metavar='S',
+                   help='wait up to S seconds until every played topic has its subscribers '
+                   f'matched (default {DEFAULT_WAIT:g}; 0: do not wait)')
     p.add_argument('--quiet', action='store_true', help='no progress line')
     return p
 

@@ -2,8 +2,10 @@
 """invdyn_play into invdyn_record over real DDS (loopback): what goes in comes out."""
 import json
 import signal
+import struct
 import subprocess
 import sys
+import threading
 import time
 
 from bagfactory import excitation, make_bag, URDF_DIR, wrenches
@@ -129,3 +131,61 @@ def test_bad_bags_exit_2(tmp_path, arm_bags):
     assert rc == 2 and 'missing' in err
     rc, _, err = finish(tool('play', arm_bags['mcap'], '--topics', '/nope'))
     assert rc == 2 and '/nope' in err and '/joint_states' in err
+
+
+def _count_into_running_subscriber(ros_context, bag, play_args=()) -> tuple:
+    """
+    Play ``bag``'s /joint_states into a subscriber that runs before the player starts.
+
+    Return (stamps sent, stamps received, the player's stderr). The subscriber keeps 10,000
+    messages, so that only discovery can lose one.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    probe = rclpy.create_node('play_probe', context=ros_context)
+    got, lock = set(), threading.Lock()
+
+    def on_state(raw: bytes) -> None:
+        with lock:
+            got.add(struct.unpack_from('<iI', raw, 4))
+    probe.create_subscription(JointState, '/joint_states', on_state, QoSProfile(
+        depth=10000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(probe)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        rc, _, err = finish(tool('play', bag, '--topics', '/joint_states', *play_args))
+        assert rc == 0, err
+        with BagReader(bag) as reader:
+            sent = {struct.unpack_from('<iI', reader.cdr(raw, t), 4)
+                    for t, _, raw in reader.messages(['/joint_states'])}
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline:
+            with lock:
+                if sent <= got:
+                    break
+            time.sleep(0.05)
+        with lock:
+            return sent, set(got), err
+    finally:
+        executor.shutdown()
+        spinner.join(timeout=5.0)
+        probe.destroy_node()
+
+
+def test_default_options_lose_nothing_to_discovery(ros_context, arm_bags):
+    """With its default options the player waits until the running subscriber is matched."""
+    sent, got, err = _count_into_running_subscriber(ros_context, arm_bags['mcap'])
+    assert 'waiting up to 5 s' in err and 'subscribers matched after' in err, err
+    assert got == sent, f'{len(sent - got)} of {len(sent)} lost'
+
+
+def test_no_wait_for_subscribers_plays_at_once(ros_context, arm_bags):
+    """--wait-for-subscribers 0 keeps its meaning: no wait (and no promise about discovery)."""
+    _sent, _got, err = _count_into_running_subscriber(ros_context, arm_bags['mcap'],
+                                                      ['--wait-for-subscribers', 0])
+    assert 'waiting' not in err and 'done:' in err, err
