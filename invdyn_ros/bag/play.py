@@ -23,6 +23,7 @@ import yaml
 DEFAULT_WAIT = 5.0
 """Seconds the player waits by default for the subscribers of the played topics to match."""
 
+
 class Progress:
     """A progress line on stderr: redrawn in place on a terminal, every ~10 % otherwise."""
 
