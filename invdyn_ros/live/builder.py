@@ -28,6 +28,9 @@ if TYPE_CHECKING:
 
 BUILD_TIMEOUT = 120.0
 """Seconds a child may take before it is killed and the build refused."""
+RELOAD_NICE = 10
+"""Niceness of a child that builds while torques flow (a reload): the torque thread, at the
+node's own priority, comes first. A prefetched build (at start) runs at the node's priority."""
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
 
 
@@ -45,7 +48,7 @@ def _key(xml: Any, kwargs: Dict[str, Any]) -> Tuple:
 class _Build:
     """One child process building one model; :meth:`result` waits for it."""
 
-    def __init__(self, xml: Any, kwargs: Dict[str, Any]) -> None:
+    def __init__(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> None:
         env = dict(os.environ)
         env['PYTHONPATH'] = os.pathsep.join(
             [_PACKAGE_ROOT] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
@@ -53,7 +56,7 @@ class _Build:
         self.proc = subprocess.Popen(
             [sys.executable, '-m', 'invdyn_ros.live.builder'], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
-        self.request = pickle.dumps((xml, kwargs))
+        self.request = pickle.dumps((xml, kwargs, nice))
         self._done: Optional[Tuple] = None
         self._lock = threading.Lock()
 
@@ -91,10 +94,12 @@ class ModelBuilder:
     ``RobotModel.from_urdf_string`` in a child process, callable like it.
 
     :meth:`prefetch` starts a build early (the node does while its kernels load); the next call
-    with the same arguments takes that build's result. Thread-safe.
+    with the same arguments takes that build's result. Other builds run ``nice`` (RELOAD_NICE)
+    steps below this process's priority. Thread-safe.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, nice: int = RELOAD_NICE) -> None:
+        self.nice = nice
         self._pending: Optional[Tuple[Tuple, _Build]] = None
         self._lock = threading.Lock()
         self.in_process = False
@@ -102,7 +107,7 @@ class ModelBuilder:
 
     def prefetch(self, xml: Any, **kwargs: Any) -> None:
         """Start building the model of ``xml`` now (see :meth:`__call__`)."""
-        build = self._start(xml, kwargs)
+        build = self._start(xml, kwargs, 0)
         if build is not None:
             with self._lock:
                 if self._pending is not None:
@@ -118,7 +123,7 @@ class ModelBuilder:
         if pending is not None and pending[0] != key:
             pending[1].cancel()
             pending = None
-        build = pending[1] if pending is not None else self._start(xml, kwargs)
+        build = pending[1] if pending is not None else self._start(xml, kwargs, self.nice)
         if build is None:
             return RobotModel.from_urdf_string(xml, **kwargs)
         status, value, caught = build.result()
@@ -135,21 +140,23 @@ class ModelBuilder:
         if pending is not None:
             pending[1].cancel()
 
-    def _start(self, xml: Any, kwargs: Dict[str, Any]) -> Optional[_Build]:
+    def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Optional[_Build]:
         if self.in_process:
             return None
         try:
-            return _Build(xml, kwargs)
+            return _Build(xml, kwargs, nice)
         except OSError:
             self.in_process = True
             return None
 
 
 def _child() -> int:
-    """Read (xml, kwargs) from stdin, write the pickled answer to stdout."""
+    """Read (xml, kwargs, niceness) from stdin, write the pickled answer to stdout."""
     out = os.fdopen(os.dup(1), 'wb')
     os.dup2(2, 1)  # anything a library prints goes to stderr, not into the answer
-    xml, kwargs = pickle.loads(sys.stdin.buffer.read())
+    xml, kwargs, nice = pickle.loads(sys.stdin.buffer.read())
+    if nice:
+        os.nice(nice)  # before the imports, the build's costliest part
     from invdyn_ros.description.urdf import model_from_urdf_string
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter('always')

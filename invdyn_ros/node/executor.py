@@ -8,9 +8,12 @@ robot_description topic, QoS events) on another thread, so that a model build ne
 torque back:
 
 - ``events`` (:class:`EventsRunner`, the default where rclpy has it): rclpy's EventsExecutor
-  (C++, no wait set rebuilt per message) runs the hot subscriptions, driven by a
-  ``spin_once(timeout_sec=...)`` loop because ``EventsExecutor.spin()`` in rclpy 7.1.6 busy-loops
-  without running a callback; a SingleThreadedExecutor on a second thread runs the rest.
+  (C++, no wait set rebuilt per message) runs the hot subscriptions; a SingleThreadedExecutor on
+  a second thread runs the rest. ``EventsExecutor.spin()`` in rclpy 7.1.6 busy-loops without
+  running a callback, so a loop drives it with timeouts: ``spin_until_future_complete`` on a
+  future that completes only at shutdown runs every callback that comes within SPIN_TIMEOUT,
+  where ``spin_once`` would return (and re-enter from Python) after each one; measured, that
+  costs ~60 µs of CPU per joint state more.
 - ``single_threaded`` (:class:`HotPathExecutor`): one SingleThreadedExecutor runs the hot
   callbacks inline and hands every other callback to a worker thread.
 
@@ -29,8 +32,8 @@ from rclpy.executors import (
 
 ENV = 'INVDYN_EXECUTOR'
 KINDS = ('events', 'single_threaded')
-SPIN_TIMEOUT = 0.1
-"""Seconds one EventsExecutor.spin_once may wait: how soon the hot loop sees a shutdown."""
+SPIN_TIMEOUT = 0.5
+"""Seconds one EventsExecutor spin call runs: how soon the hot loop sees a stop request."""
 
 
 def events_available() -> bool:
@@ -125,11 +128,13 @@ class HotPathExecutor(SingleThreadedExecutor):
 
 class _HotView:
     """
-    The node as the EventsExecutor sees it: only its hot subscriptions.
+    The node as the EventsExecutor sees it: only its hot callback group.
 
     The EventsExecutor reads a node's entity lists (subscriptions, timers, clients, services,
-    waitables, guards) and sets its ``executor``; this view lists the subscriptions of
-    ``hot_group`` and nothing else, so that the rest stays with the other thread's executor.
+    waitables, guards) and sets its ``executor``; this view lists the entities of ``hot_group``
+    (the input subscriptions and the QoS-event handlers of joint_states) and nothing else, so
+    that the rest stays with the other thread's executor. The QoS events must come along: in a
+    wait set they wake it on every message of their subscription.
     """
 
     def __init__(self, node, hot_group) -> None:
@@ -137,17 +142,25 @@ class _HotView:
         self._group = hot_group
         self.executor = None
 
+    def _hot(self, entities) -> List[Any]:
+        return [e for e in entities if e.callback_group is self._group]
+
     @property
     def subscriptions(self) -> List[Any]:
         """Return the node's subscriptions in the hot group."""
-        return [s for s in self._node.subscriptions if s.callback_group is self._group]
+        return self._hot(self._node.subscriptions)
+
+    @property
+    def waitables(self) -> List[Any]:
+        """Return the node's waitables (QoS-event handlers) in the hot group."""
+        return self._hot(self._node.waitables)
 
     @property
     def timers(self) -> List[Any]:
-        """Return no timer (the hot group has none)."""
+        """Return no timer, client, service or guard condition (the hot group has none)."""
         return []
 
-    clients = services = waitables = guards = timers
+    clients = services = guards = timers
 
     def get_logger(self):
         """Return the node's logger (the EventsExecutor logs a failing callback with it)."""
@@ -155,7 +168,7 @@ class _HotView:
 
 
 class _RestExecutor(SingleThreadedExecutor):
-    """A SingleThreadedExecutor for everything of the node but its hot subscriptions."""
+    """A SingleThreadedExecutor for everything of the node outside its hot callback group."""
 
     _sigint_gc = None
 
@@ -164,11 +177,8 @@ class _RestExecutor(SingleThreadedExecutor):
         self._hot_group = hot_group
 
     def can_execute(self, entity) -> bool:
-        """Leave out the hot subscriptions (the EventsExecutor has them)."""
-        if (entity.callback_group is self._hot_group
-                and isinstance(entity, rclpy.subscription.Subscription)):
-            return False
-        return super().can_execute(entity)
+        """Leave out the hot group (the EventsExecutor has it)."""
+        return entity.callback_group is not self._hot_group and super().can_execute(entity)
 
 
 class EventsRunner:
@@ -178,7 +188,9 @@ class EventsRunner:
 
     def __init__(self, node, hot_group, *, context=None) -> None:
         from rclpy.experimental import EventsExecutor
+        from rclpy.task import Future
         self.context = context or node.context
+        self._never = Future()  # completed by shutdown(): ends the current spin at once
         self.rest = _RestExecutor(hot_group, context=self.context)
         self.rest.add_node(node)
         self.hot = EventsExecutor(context=self.context)
@@ -198,7 +210,7 @@ class EventsRunner:
         self._rest_thread.start()
         try:
             while not self._stop.is_set() and self.context.ok():
-                self.hot.spin_once(timeout_sec=SPIN_TIMEOUT)
+                self.hot.spin_until_future_complete(self._never, timeout_sec=SPIN_TIMEOUT)
         except ExternalShutdownException:
             if not self._stop.is_set():
                 raise
@@ -213,6 +225,8 @@ class EventsRunner:
     def shutdown(self, timeout_sec: Optional[float] = None) -> bool:
         """Stop both executors and wait for the rest thread."""
         self._stop.set()
+        if not self._never.done():
+            self._never.set_result(None)
         done = self.hot.shutdown(timeout_sec)
         done = self.rest.shutdown(timeout_sec) and done
         if self._rest_thread.is_alive():

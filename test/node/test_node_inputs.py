@@ -1,13 +1,18 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """invdyn_node in-process over real DDS: every kind of bad input is refused, counted, survived."""
 import struct
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from invdyn_ros import RobotModel
 from invdyn_ros.bag.bagio import ros2_typestore
-from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory, wrench_msg
+from node_harness import (
+    ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, trajectory, wrench_msg,
+)
 import numpy as np
 import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 
@@ -196,6 +201,22 @@ def test_nan_acceleration_of_a_non_model_joint_is_ignored(arm, model):
                  'the zero trajectory accepted')
 
 
+def test_incompatible_publisher_is_reported(module_context, capfd):
+    # The QoS-event handler of joint_states runs wherever the executor puts the hot inputs.
+    h = Harness(module_context, overrides(robot_description=ARM))
+    try:
+        h.peer.create_publisher(JointState, 'joint_states', QoSProfile(
+            depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
+        seen = ''
+        deadline = time.monotonic() + 10.0
+        while 'offering incompatible QoS' not in seen and time.monotonic() < deadline:
+            time.sleep(0.1)
+            seen += capfd.readouterr().err
+        assert "topic 'joint_states', offering incompatible QoS" in seen, seen
+    finally:
+        h.close()
+
+
 def test_wrench_without_tip_link(module_context):
     h = Harness(module_context, overrides(robot_description=ARM))
     try:
@@ -217,7 +238,7 @@ def test_state_before_any_model_is_refused(module_context):
                            for diag in h.diagnostics for status in diag.status),
                'an ERROR status without a model')
         h.publish_description(ARM)
-        h.wait(lambda: h.node.config is not None, 'the model from the topic')
+        h.wait(lambda: h.node.config is not None, 'the model from the topic', BUILD_TIMEOUT)
         h.torques(NAMES, Q)
         assert stamp not in h.answers
     finally:

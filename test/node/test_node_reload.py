@@ -5,7 +5,7 @@ import time
 
 from invdyn_ros import RobotModel
 from invdyn_ros.node.node import InverseDynamicsNode, StartupError
-from node_harness import ARM, Harness, NAMES, overrides, Q, unique_namespace
+from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, unique_namespace
 import numpy as np
 import pytest
 from rcl_interfaces.msg import SetParametersResult
@@ -41,7 +41,7 @@ def test_payload_set_at_runtime(arm):
     before = arm.torques(NAMES, Q, V)
     np.testing.assert_allclose(before, expected(ARM), atol=1e-12)
     future = arm.params.set_parameters_atomically(overrides(**PAYLOAD))
-    arm.wait(future.done, 'the atomic set answer')
+    arm.wait(future.done, 'the atomic set answer', BUILD_TIMEOUT)
     assert future.result().result.successful, future.result().result.reason
     assert arm.node.config.model.payload is not None
     loaded = arm.torques(NAMES, Q, V)
@@ -148,7 +148,7 @@ def test_a_pending_parameter_set_does_not_block_torques(arm):
     finally:
         release.set()
         arm.node.remove_on_set_parameters_callback(hold)
-    arm.wait(future.done, 'the set_parameters answer')
+    arm.wait(future.done, 'the set_parameters answer', BUILD_TIMEOUT)
     assert future.result().results[0].successful
 
 
@@ -157,17 +157,17 @@ def test_description_from_topic_and_hot_reload(module_context):
     try:
         assert h.node.config is None
         h.publish_description(ARM)
-        h.wait(lambda: h.node.config is not None, 'the model from the topic')
+        h.wait(lambda: h.node.config is not None, 'the model from the topic', BUILD_TIMEOUT)
         np.testing.assert_allclose(h.torques(NAMES, Q, V), expected(ARM), atol=1e-12)
         # A bad description is refused; the running model stays.
         h.publish_description(ARM.replace('<robot name="arm7">', '<robot name="arm7"><oops>'))
         h.wait(lambda: h.node.activity.rejected.get('robot_description/invalid', 0) == 1,
-               'the refusal of the bad description')
+               'the refusal of the bad description', BUILD_TIMEOUT)
         np.testing.assert_allclose(h.torques(NAMES, Q, V), expected(ARM), atol=1e-12)
         # Another robot: the outputs follow its joints (the joints parameter is unset).
         cfg = h.node.config
         h.publish_description(UR)
-        h.wait(lambda: h.node.config is not cfg, 'the swap to ur6')
+        h.wait(lambda: h.node.config is not cfg, 'the swap to ur6', BUILD_TIMEOUT)
         ur = RobotModel.from_urdf_string(UR, tip_link='tool0')
         q6 = [0.2, -1.0, 1.2, -0.3, 0.4, 2.5]
         tau = h.torques(ur.joint_names, q6, [0.0] * 6)
@@ -185,7 +185,7 @@ def test_description_latched_before_the_node_starts(module_context):
     publisher.create_publisher(String, 'robot_description', latched).publish(String(data=ARM))
     h = Harness(module_context, overrides(tip_link='tool0'), namespace=ns)
     try:
-        h.wait(lambda: h.node.config is not None, 'the latched model', timeout=15.0)
+        h.wait(lambda: h.node.config is not None, 'the latched model', BUILD_TIMEOUT)
         np.testing.assert_allclose(h.torques(NAMES, Q, V), expected(ARM), atol=1e-12)
     finally:
         h.close()
@@ -197,7 +197,7 @@ def test_payload_set_before_the_model_arrives(module_context):
     try:
         assert all(r.successful for r in h.set_params(payload_mass=1.5))
         h.publish_description(ARM)
-        h.wait(lambda: h.node.config is not None, 'the model from the topic')
+        h.wait(lambda: h.node.config is not None, 'the model from the topic', BUILD_TIMEOUT)
         assert h.node.config.model.payload[0] == 1.5
         np.testing.assert_allclose(h.torques(NAMES, Q, V),
                                    expected(ARM, (1.5, [0, 0, 0], [0] * 6)), atol=1e-12)

@@ -30,7 +30,10 @@ from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 TIMEOUT = 5.0
-"""Seconds to wait for anything that should happen (discovery, an answer, a reload)."""
+"""Seconds to wait for anything that should happen (discovery, an answer)."""
+BUILD_TIMEOUT = 30.0
+"""Seconds to wait for what needs a model build: the URDF is parsed in a child process, at a
+lower priority once the node runs, which a busy machine can slow down to several seconds."""
 
 ARM = urdf_text('arm7')
 """The bundled 7-DoF arm's URDF, which most node tests run."""
@@ -193,7 +196,7 @@ class Harness:
         """Set parameters through the node's parameter service; return the results."""
         assert self.params.wait_for_services(timeout_sec=TIMEOUT), 'no parameter services'
         future = self.params.set_parameters(overrides(**values))
-        self.wait(future.done, 'the set_parameters answer')
+        self.wait(future.done, 'the set_parameters answer', BUILD_TIMEOUT)
         return list(future.result().results)
 
     def publish_description(self, xml: str) -> None:
