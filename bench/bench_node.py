@@ -1,38 +1,57 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Benchmark invdyn_node against an rclpy echo node: JointState in, torques out, at 1 kHz.
+Benchmark invdyn_node against an rclpy echo node: JointState in, torques out.
 
-Both run as their own processes, side by side for the whole run, each in a namespace of its
-own; this process publishes arm7 joint states at 1 kHz to one of them at a time, in alternating
-turns (so slow phases of the machine hit both), and times each answer from publish to receipt
-(the answer carries the input's stamp). The echo republishes the state without computing: it is
-the floor of rclpy + DDS. Also timed: process start to first torque. Prints the figures; asserts
-nothing (speed is not a test).
+Both run as their own processes, side by side, each in a namespace of its own. The echo
+(SingleThreadedExecutor, message objects in and out) republishes each state without computing:
+the floor of rclpy + DDS, and the anchor of every ratio. This process publishes arm7 joint
+states (pre-serialised bytes, only the stamp patched) and receives the answers as bytes on an
+EventsExecutor, so that it takes little of the two cores itself. Printed, from one run:
 
-    python bench/bench_node.py [--turns 8] [--turn-seconds 1.0] [--rate 1000]
+1. 1 kHz in alternating turns (slow phases of the machine hit both): latency p50/p99 from
+   publish to receipt (the answer carries the input's stamp), and CPU per joint state, each
+   process's utime + stime over its own turns divided by the states it answered;
+2. 2 kHz into the node alone, twice: the share of states answered;
+3. a reload loop: 1 kHz into the node while robot_description is set again and again through
+   the parameter service (each set is answered once its model is built); the latency of states
+   sent while a set is pending and of the others;
+4. a real 1 kHz bag replayed at 1x by invdyn_play (default options) into a second invdyn_node
+   while invdyn_record records its answers (replay_bag.py says which bag);
+5. process start to first torque, and each process's resident memory (VmRSS, VmHWM).
+
+Speed is not a test: nothing is asserted. Run it in a network namespace of its own.
+
+    python bench/bench_node.py [--turns 8] [--turn-seconds 1] [--no-replay]
 """
 import argparse
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-from typing import Dict, List
+from typing import Dict, List, Optional
 
+from invdyn_ros.bag.msgs import joint_state_cdr
 import numpy as np
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-URDF = ROOT / 'urdf' / 'arm7.urdf'
+ARM = (ROOT / 'urdf' / 'arm7.urdf').read_text()
+HEAVY = ARM.replace('<mass value="0.73"/>', '<mass value="1.73"/>')
 NAMES = [f'joint{i}' for i in range(1, 8)]
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+CLK_TCK = os.sysconf('SC_CLK_TCK')
 
 
 def echo_main(namespace: str) -> None:
@@ -55,51 +74,72 @@ def echo_main(namespace: str) -> None:
         rclpy.try_shutdown()
 
 
+def cpu_seconds(pid: int) -> float:
+    """Return utime + stime [s] of process ``pid`` (all its threads)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+
+def memory_mb(pid: int) -> str:
+    """Return 'VmRSS (peak VmHWM)' of process ``pid`` in MB."""
+    status = dict(line.split(':', 1) for line in Path(f'/proc/{pid}/status').read_text()
+                  .splitlines() if ':' in line)
+    rss, hwm = (int(status[k].split()[0]) / 1024 for k in ('VmRSS', 'VmHWM'))
+    return f'{rss:.0f} (peak {hwm:.0f})'
+
+
 class Target:
     """One node under measurement: its process, the driver's publisher and the timings."""
 
     def __init__(self, label: str, driver, namespace: str, cmd: List[str]) -> None:
-        self.label = label
+        self.label, self.namespace = label, namespace
         self.pub = driver.create_publisher(JointState, f'{namespace}/joint_states', QOS)
         self.sent: Dict[int, int] = {}
-        self.latencies: List[float] = []
-        self.count_sent = 0
+        self.answers: Dict[int, float] = {}
         self.first_answer = threading.Event()
         self.lock = threading.Lock()
         driver.create_subscription(JointState, f'{namespace}/feedforward_torques',
-                                   self._on_answer, QOS)
+                                   self._on_answer, QOS, raw=True)
         self.t_start = time.perf_counter()
-        # A file, not a pipe: nobody reads a pipe while the target runs, and a chatty node
-        # would block on a full one.
+        # A file, not a pipe: nobody reads a pipe while the target runs.
         self.log = tempfile.TemporaryFile(mode='w+')
         self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self.log, text=True)
-        self.t_first = None
+        self.t_first: Optional[float] = None
 
-    def _on_answer(self, msg: JointState) -> None:
+    def _on_answer(self, raw: bytes) -> None:
         t = time.perf_counter_ns()
-        key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        sec, nsec = struct.unpack_from('<iI', raw, 4)
+        stamp = sec * 1_000_000_000 + nsec
         with self.lock:
-            sent = self.sent.pop(key, None)
-        if sent is not None:
-            self.latencies.append((t - sent) / 1e3)
+            sent = self.sent.get(stamp)
+            if sent is not None:
+                self.answers[stamp] = (t - sent) / 1e3
         if self.t_first is None:
             self.t_first = time.perf_counter() - self.t_start
             self.first_answer.set()
 
-    def publish(self, stamp_ns: int, msg: JointState, measured: bool) -> None:
-        """Publish ``msg`` with ``stamp_ns``, remembering the send time when measured."""
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    def publish(self, template: bytearray, measured: bool) -> int:
+        """Publish ``template`` with a fresh stamp [ns] (returned); time it if ``measured``."""
+        stamp = time.time_ns()
+        struct.pack_into('<iI', template, 4, *divmod(stamp, 1_000_000_000))
         if measured:
             with self.lock:
-                self.sent[stamp_ns] = time.perf_counter_ns()
-            self.count_sent += 1
-        self.pub.publish(msg)
+                self.sent[stamp] = time.perf_counter_ns()
+        self.pub.publish(bytes(template))
+        return stamp
+
+    def take(self) -> Dict[int, float]:
+        """Return {stamp: latency [us]} of the answered measured states, and start over."""
+        with self.lock:
+            answers, self.answers = self.answers, {}
+            self.sent = {}
+        return answers
 
     def stop(self) -> None:
         """Stop the process with SIGINT (the node's clean shutdown)."""
         self.proc.send_signal(signal.SIGINT)
         try:
-            self.proc.wait(timeout=10.0)
+            self.proc.wait(timeout=15.0)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
@@ -112,66 +152,174 @@ class Target:
         return self.log.read()
 
 
-def sweep(n_samples: int) -> List[JointState]:
-    """Return ``n_samples`` arm7 states 1 ms apart: positions [rad], velocities [rad/s]."""
+def states(n: int) -> List[bytearray]:
+    """Return ``n`` arm7 states 1 ms apart as CDR bytes: positions [rad], velocities [rad/s]."""
     base = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
-    phase = np.arange(7)
-    msgs = []
-    for t in np.arange(n_samples) * 1e-3:
-        q = base + 0.3 * np.sin(np.pi * t + phase)
-        v = 0.3 * np.pi * np.cos(np.pi * t + phase)
-        msgs.append(JointState(name=NAMES, position=q.tolist(), velocity=v.tolist()))
-    return msgs
+    out = []
+    for t in np.arange(n) * 1e-3:
+        q = base + 0.3 * np.sin(np.pi * t + np.arange(7))
+        v = 0.3 * np.pi * np.cos(np.pi * t + np.arange(7))
+        out.append(bytearray(joint_state_cdr(0, NAMES, position=q, velocity=v)))
+    return out
 
 
-def wait_first_answer(target: Target, msgs: List[JointState], timeout: float) -> None:
+def wait_first_answer(target: Target, msgs: List[bytearray], timeout: float) -> None:
     """Publish states at 100 Hz until the target answers (its start-up time is timed)."""
     deadline = time.monotonic() + timeout
     k = 0
     while not target.first_answer.wait(0.01):
         if time.monotonic() > deadline or target.proc.poll() is not None:
             raise SystemExit(f'{target.label} did not answer: {target.stderr()}')
-        target.publish(time.time_ns(), msgs[k % len(msgs)], measured=False)
+        target.publish(msgs[k % len(msgs)], measured=False)
         k += 1
 
 
-def drive(target: Target, msgs: List[JointState], seconds: float, rate: float) -> None:
-    """Publish at ``rate`` Hz for ``seconds`` to ``target``, on an absolute schedule."""
-    period = 1.0 / rate
-    n = int(round(seconds * rate))
+def drive(target: Target, msgs: List[bytearray], seconds: float, rate: float,
+          measured: bool = True, on_send=None) -> int:
+    """Publish at ``rate`` Hz for ``seconds`` to ``target`` on an absolute schedule."""
+    period, n = 1.0 / rate, int(round(seconds * rate))
     t0 = time.perf_counter()
     for k in range(n):
         delay = t0 + k * period - time.perf_counter()
         if delay > 0:
             time.sleep(delay)
-        target.publish(time.time_ns(), msgs[k % len(msgs)], measured=True)
+        stamp = target.publish(msgs[k % len(msgs)], measured)
+        if on_send is not None:
+            on_send(stamp)
+    return n
 
 
-def report(ours: Target, echo: Target, args) -> None:
-    """Print our figures, the echo's and the ratio side by side."""
-    a, b = np.array(ours.latencies), np.array(echo.latencies)
-    print(f'bench_node: arm7 (7 joints), {args.rate:g} Hz, {args.turns} turns x '
-          f'{args.turn_seconds:g} s each ({args.turns * args.turn_seconds:g} s per node), '
-          f'{os.cpu_count()} CPUs')
-    print(f'{"":24s}{"invdyn_node":>14s}{"echo":>14s}{"ratio":>9s}   limit / goal')
-    for name, p, limit in (('latency p50 [us]', 50, '1.5 / 1.1'),
-                           ('latency p99 [us]', 99, '2.0 / 1.25'),
+def settle() -> None:
+    """Let the last answers of a phase arrive."""
+    time.sleep(0.3)
+
+
+def turns(ours: Target, echo: Target, msgs, args) -> dict:
+    """1 kHz in alternating turns; return {label: (latencies [us], answered, sent, CPU [s])}."""
+    found = {t.label: [[], 0, 0.0] for t in (ours, echo)}
+    for target in (ours, echo):  # warm both paths before measuring
+        drive(target, msgs, 0.5, args.rate, measured=False)
+    settle()
+    for _ in range(args.turns):
+        for target in (echo, ours):
+            cpu = cpu_seconds(target.proc.pid)
+            sent = drive(target, msgs, args.turn_seconds, args.rate)
+            settle()
+            found[target.label][2] += cpu_seconds(target.proc.pid) - cpu
+            found[target.label][0] += list(target.take().values())
+            found[target.label][1] += sent
+    return {k: (np.array(v[0]), len(v[0]), v[1], v[2]) for k, v in found.items()}
+
+
+def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
+    """
+    1 kHz into the node while robot_description is set over and over (HEAVY, ARM, ...).
+
+    Return (reloads [(seconds to the answer, successful)], latencies [us] of states sent while
+    a set was pending, of the others, states sent in each group).
+    """
+    client = AsyncParameterClient(driver, f'{ours.namespace}/inverse_dynamics')
+    client.wait_for_services(timeout_sec=10.0)
+    reloads, stop, pending = [], threading.Event(), threading.Event()
+    during: Dict[int, bool] = {}
+
+    def loop() -> None:
+        k = 0
+        while not stop.is_set():
+            start = time.perf_counter()
+            pending.set()
+            future = client.set_parameters([Parameter(
+                'robot_description', value=HEAVY if k % 2 == 0 else ARM)])
+            while not future.done() and not stop.is_set():
+                time.sleep(0.001)
+            pending.clear()
+            if future.done():
+                reloads.append((time.perf_counter() - start,
+                                future.result().results[0].successful))
+            k += 1
+            stop.wait(0.3)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    drive(ours, msgs, seconds, 1000.0,
+          on_send=lambda stamp: during.__setitem__(stamp, pending.is_set()))
+    stop.set()
+    thread.join()
+    settle()
+    answers = ours.take()
+    inside = np.array([answers[s] for s, p in during.items() if p and s in answers])
+    outside = np.array([answers[s] for s, p in during.items() if not p and s in answers])
+    sent_in = sum(during.values())
+    return reloads, inside, outside, sent_in, len(during) - sent_in
+
+
+def _pct(part: int, whole: int) -> str:
+    return f'{100.0 * part / max(whole, 1):.2f} %'
+
+
+def _stats(lat: np.ndarray) -> str:
+    if not lat.size:
+        return 'none answered'
+    return (f'p50 {np.percentile(lat, 50):7.1f}  p99 {np.percentile(lat, 99):7.1f}  max '
+            f'{lat.max():7.1f} us; over 2 ms: {int((lat > 2000).sum())}')
+
+
+def report(f: dict) -> None:
+    """Print every figure, ours beside the echo's where there is one, and the ratios."""
+    args = f['args']
+    load = ' '.join(f'{x:.2f}' for x in f['load_before'])
+    print(f'bench_node: arm7 (7 joints), {os.cpu_count()} CPUs, invdyn_node executor '
+          f'{f["executor"]}; load average at start {load}')
+    print(f'{args.rate:g} Hz, {args.turns} alternating turns x {args.turn_seconds:g} s '
+          f'per node:')
+    print(f'{"":28s}{"invdyn_node":>12s}{"echo":>12s}{"ratio":>8s}   must / goal')
+    ours, echo = f['turns']['invdyn_node'], f['turns']['echo']
+    cpu = [t[3] / max(t[1], 1) * 1e6 for t in (ours, echo)]
+    print(f'{"CPU per joint state [us]":28s}{cpu[0]:12.1f}{cpu[1]:12.1f}'
+          f'{cpu[0] / cpu[1]:8.2f}   0.4 / 0.25')
+    for name, p, limit in (('latency p50 [us]', 50, '1.0 / 0.8'),
+                           ('latency p99 [us]', 99, '1.5 / 1.0'),
                            ('latency p99.9 [us]', 99.9, ''), ('latency max [us]', 100, '')):
-        x, y = np.percentile(a, p), np.percentile(b, p)
-        print(f'{name:24s}{x:14.1f}{y:14.1f}{x / y:9.2f}   {limit}')
-    drops_a, drops_b = ours.count_sent - len(a), echo.count_sent - len(b)
-    print(f'{"drops":24s}{drops_a:14d}{drops_b:14d}{"":9s}   (of {ours.count_sent} / '
-          f'{echo.count_sent} sent; limit: no more than the echo)')
-    print(f'{"start to first torque [s]":24s}{ours.t_first:14.2f}{echo.t_first:14.2f}'
-          f'{ours.t_first / echo.t_first:9.2f}')
+        x, y = np.percentile(ours[0], p), np.percentile(echo[0], p)
+        print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit}')
+    print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
+          f'{"":8s}   (of {ours[2]} / {echo[2]} sent)')
+    first = f['first']
+    print(f'{"start to first torque [s]":28s}{first[0]:12.2f}{first[1]:12.2f}{"":8s}'
+          '   2 / 1 (invdyn_node)')
+    print(f'{"resident memory [MB]":28s}{f["memory"]["invdyn_node"]:>22s} / echo '
+          f'{f["memory"]["echo"]}   aim 200')
+    for k, (answered, sent) in enumerate(f['fast'], 1):
+        print(f'{args.fast_rate:g} Hz for {args.fast_seconds:g} s, invdyn_node alone, run {k}: '
+              f'answered {answered} of {sent} ({_pct(answered, sent)})   must 99.9 %')
+    reloads, inside, outside, sent_in, sent_out = f['reload']
+    took = [t for t, _ in reloads]
+    print(f'reload loop, 1 kHz for {args.reload_seconds:g} s: {len(reloads)} robot_description '
+          f'sets answered ({sum(ok for _, ok in reloads)} successful) after '
+          f'{min(took, default=0):.2f}-{max(took, default=0):.2f} s each')
+    print(f'  states sent during a set: {inside.size} of {sent_in} answered, {_stats(inside)}')
+    print(f'  states sent between sets: {outside.size} of {sent_out} answered, '
+          f'{_stats(outside)}')
+    r = f.get('replay')
+    if r:
+        print(f'replay: {r["what"]}, {r["source_count"]} states resampled to 1 kHz: '
+              f'{r["count"]} states over {r["seconds"]:.1f} s, played at 1x by invdyn_play '
+              f'(default options) into invdyn_node, invdyn_record recording the answers')
+        print(f'  answered {r["answered"]} of {r["sent"]} ({_pct(r["answered"], r["sent"])})'
+              f'   must 99.9 %; player: {" / ".join(x.strip() for x in r["player"])}')
+    load = ' '.join(f'{x:.2f}' for x in f['load_after'])
+    print(f'load average at the end {load}')
 
 
 def main(argv=None) -> int:
-    """Run both nodes, drive them in turns, print the comparison."""
+    """Run the nodes, drive them, print the comparison."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     parser.add_argument('--turns', type=int, default=8)
     parser.add_argument('--turn-seconds', type=float, default=1.0)
     parser.add_argument('--rate', type=float, default=1000.0)
+    parser.add_argument('--fast-rate', type=float, default=2000.0)
+    parser.add_argument('--fast-seconds', type=float, default=8.0)
+    parser.add_argument('--reload-seconds', type=float, default=8.0)
+    parser.add_argument('--no-replay', action='store_true')
     parser.add_argument('--echo', metavar='NAMESPACE', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.echo:
@@ -180,44 +328,61 @@ def main(argv=None) -> int:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     # Never the user's domain 0 when run by hand (make bench sets its own); children inherit it.
     os.environ.setdefault('ROS_DOMAIN_ID', '62')
+    from replay_bag import replay
     tag = f'bench{os.getpid()}'
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'params.yaml'
         params.write_text(yaml.safe_dump({'/**/inverse_dynamics': {'ros__parameters': {
-            'robot_description': URDF.read_text(), 'tip_link': 'tool0'}}}))
+            'robot_description': ARM, 'tip_link': 'tool0'}}}))
         rclpy.init()
         driver = rclpy.create_node('bench_driver')
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(driver)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
+        running = threading.Event()
+
+        def spin() -> None:
+            while not running.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        spinner = threading.Thread(target=spin, daemon=True)
         spinner.start()
         exe = Path(sys.executable).parent / 'invdyn_node'
-        msgs = sweep(1000)
+        msgs = states(1000)
+        load_before = os.getloadavg()
         ours = Target('invdyn_node', driver, f'/{tag}_node',
                       [str(exe), '--ros-args', '-r', f'__ns:=/{tag}_node', '--params-file',
                        str(params)])
         echo = None
+        figures = {'load_before': load_before, 'args': args}
         try:
-            wait_first_answer(ours, msgs, 30.0)
+            wait_first_answer(ours, msgs, 60.0)
             echo = Target('echo', driver, f'/{tag}_echo',
                           [sys.executable, __file__, '--echo', f'/{tag}_echo'])
-            wait_first_answer(echo, msgs, 30.0)
-            for target in (ours, echo):  # warm both paths before measuring
-                drive(target, msgs, 0.5, args.rate)
-            time.sleep(0.2)
-            for _ in range(args.turns):
-                for target in (echo, ours):
-                    drive(target, msgs, args.turn_seconds, args.rate)
-                    time.sleep(0.2)  # let the last answers arrive before the other's turn
-            time.sleep(0.5)
-            report(ours, echo, args)
+            wait_first_answer(echo, msgs, 60.0)
+            figures['turns'] = turns(ours, echo, msgs, args)
+            figures['fast'] = []
+            for _ in range(2):
+                sent = drive(ours, msgs, args.fast_seconds, args.fast_rate)
+                settle()
+                figures['fast'].append((len(ours.take()), sent))
+            figures['reload'] = reload_loop(driver, ours, msgs, args.reload_seconds)
+            figures['memory'] = {t.label: memory_mb(t.proc.pid) for t in (ours, echo)}
+            figures['first'] = (ours.t_first, echo.t_first)
+            figures['executor'] = next((line.split('executor: ')[1] for line in
+                                        ours.stderr().splitlines() if 'executor: ' in line),
+                                       '?')
         finally:
             for target in (ours, echo):
                 if target is not None:
                     target.stop()
-            executor.shutdown()
-            driver.destroy_node()
-            rclpy.try_shutdown()
+        if not args.no_replay:
+            figures['replay'] = replay(driver, Path(tmp), tag)
+        figures['load_after'] = os.getloadavg()
+        running.set()
+        spinner.join(timeout=2.0)
+        executor.shutdown()
+        driver.destroy_node()
+        rclpy.try_shutdown()
+    report(figures)
     return 0
 
 

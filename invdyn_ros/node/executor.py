@@ -152,7 +152,7 @@ class _HotView:
 
     @property
     def waitables(self) -> List[Any]:
-        """Return the node's waitables (QoS-event handlers) in the hot group."""
+        """Return the hot group's QoS-event handlers (waitables of the node)."""
         return self._hot(self._node.waitables)
 
     @property
