@@ -17,7 +17,8 @@ EventsExecutor, so that it takes little of the two cores itself. Printed, from o
    sent while a set is pending and of the others;
 4. a real 1 kHz bag replayed at 1x by invdyn_play (default options) into a second invdyn_node
    while invdyn_record records its answers (replay_bag.py says which bag);
-5. process start to first torque, and each process's resident memory (VmRSS, VmHWM).
+5. process start to first torque, with an empty model cache (the URDF parsed in the builder's
+   child) and again with the cache the first start filled; each process's resident memory.
 
 Speed is not a test: nothing is asserted. Run it in a network namespace of its own.
 
@@ -284,8 +285,9 @@ def report(f: dict) -> None:
     print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
           f'{"":8s}   (of {ours[2]} / {echo[2]} sent)')
     first = f['first']
-    print(f'{"start to first torque [s]":28s}{first[0]:12.2f}{first[1]:12.2f}{"":8s}'
-          '   2 / 1 (invdyn_node)')
+    print(f'{"start to first torque [s]":28s}{first[0]:12.2f}{first[2]:12.2f}{"":8s}'
+          '   2 / 1 (invdyn_node, URDF parsed)')
+    print(f'{"  with the model cached [s]":28s}{first[1]:12.2f}')
     print(f'{"resident memory [MB]":28s}{f["memory"]["invdyn_node"]:>22s} / echo '
           f'{f["memory"]["echo"]}   aim 200')
     for k, (answered, sent) in enumerate(f['fast'], 1):
@@ -348,13 +350,19 @@ def main(argv=None) -> int:
         exe = Path(sys.executable).parent / 'invdyn_node'
         msgs = states(1000)
         load_before = os.getloadavg()
-        ours = Target('invdyn_node', driver, f'/{tag}_node',
-                      [str(exe), '--ros-args', '-r', f'__ns:=/{tag}_node', '--params-file',
-                       str(params)])
+        # A model cache of the run's own: the first start parses, the second finds the model.
+        os.environ['INVDYN_MODEL_CACHE'] = str(Path(tmp) / 'models')
+
+        def node_cmd(ns: str) -> List[str]:
+            return [str(exe), '--ros-args', '-r', f'__ns:={ns}', '--params-file', str(params)]
+        ours = Target('invdyn_node', driver, f'/{tag}_node', node_cmd(f'/{tag}_node'))
         echo = None
         figures = {'load_before': load_before, 'args': args}
         try:
             wait_first_answer(ours, msgs, 60.0)
+            warm = Target('warm', driver, f'/{tag}_warm', node_cmd(f'/{tag}_warm'))
+            wait_first_answer(warm, msgs, 60.0)
+            warm.stop()
             echo = Target('echo', driver, f'/{tag}_echo',
                           [sys.executable, __file__, '--echo', f'/{tag}_echo'])
             wait_first_answer(echo, msgs, 60.0)
@@ -366,7 +374,7 @@ def main(argv=None) -> int:
                 figures['fast'].append((len(ours.take()), sent))
             figures['reload'] = reload_loop(driver, ours, msgs, args.reload_seconds)
             figures['memory'] = {t.label: memory_mb(t.proc.pid) for t in (ours, echo)}
-            figures['first'] = (ours.t_first, echo.t_first)
+            figures['first'] = (ours.t_first, warm.t_first, echo.t_first)
             figures['executor'] = next((line.split('executor: ')[1] for line in
                                         ours.stderr().splitlines() if 'executor: ' in line),
                                        '?')

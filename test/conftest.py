@@ -1,12 +1,22 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """Shared test set-up: rclpy processes stay on loopback, on the test run's own DDS domain."""
 import os
+import shutil
+import tempfile
 
 from contexts import fresh_context
 import pytest
 
 os.environ.setdefault('ROS_DOMAIN_ID', '61')
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# The node's model cache of the run's own (inherited by node processes): never the user's.
+_MODEL_CACHE = tempfile.mkdtemp(prefix='invdyn_test_models_')
+os.environ['INVDYN_MODEL_CACHE'] = _MODEL_CACHE
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Remove the run's model cache."""
+    shutil.rmtree(_MODEL_CACHE, ignore_errors=True)
 
 
 @pytest.fixture

@@ -9,8 +9,10 @@ at a time, which would hold up the torque thread. So :class:`ModelBuilder` runs
 :func:`invdyn_ros.description.urdf.model_from_urdf_string` (every check of
 ``RobotModel.from_urdf_string``, the same function) and returns the model's constructor
 arguments; the parent builds the RobotModel from them. A refused URDF raises the same exception
-with the same message; Python warnings the loader gives are given again in the parent. When no
-child can be started (no interpreter on disk) the build runs in this process instead.
+with the same message; Python warnings the loader gives are given again in the parent. Answers
+are kept in a disk cache (:mod:`invdyn_ros.live.model_cache`), so a node restarted with the same
+description starts without a child. When no child can be started (no interpreter on disk) the
+build runs in this process instead.
 """
 from __future__ import annotations
 
@@ -20,8 +22,10 @@ import pickle
 import subprocess
 import sys
 import threading
-from typing import Any, Dict, Optional, Tuple, TYPE_CHECKING
+from typing import Any, Dict, List, Optional, Tuple, TYPE_CHECKING
 import warnings
+
+from invdyn_ros.live import model_cache
 
 if TYPE_CHECKING:
     from invdyn_ros.core.model import RobotModel
@@ -45,10 +49,24 @@ def _key(xml: Any, kwargs: Dict[str, Any]) -> Tuple:
     return (xml, tuple(sorted((k, repr(v)) for k, v in kwargs.items())))
 
 
-class _Build:
-    """One child process building one model; :meth:`result` waits for it."""
+class _Cached:
+    """A build answered from the disk cache."""
 
-    def __init__(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> None:
+    def __init__(self, kwargs: Dict[str, Any], caught: List[Warning]) -> None:
+        self._answer = ('ok', kwargs, caught)
+
+    def result(self) -> Tuple:
+        """Return ('ok', constructor kwargs, warnings)."""
+        return self._answer
+
+    def cancel(self) -> None:
+        """Nothing runs."""
+
+
+class _Build:
+    """One child process building one model; :meth:`result` waits for it (and caches it)."""
+
+    def __init__(self, xml: Any, kwargs: Dict[str, Any], nice: int, name: str) -> None:
         env = dict(os.environ)
         env['PYTHONPATH'] = os.pathsep.join(
             [_PACKAGE_ROOT] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
@@ -57,6 +75,7 @@ class _Build:
             [sys.executable, '-m', 'invdyn_ros.live.builder'], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
         self.request = pickle.dumps((xml, kwargs, nice))
+        self.name = name
         self._done: Optional[Tuple] = None
         self._lock = threading.Lock()
 
@@ -65,6 +84,8 @@ class _Build:
         with self._lock:
             if self._done is None:
                 self._done = self._wait()
+                if self._done[0] == 'ok':
+                    model_cache.store(self.name, self._done[1], self._done[2])
             return self._done
 
     def _wait(self) -> Tuple:
@@ -100,7 +121,7 @@ class ModelBuilder:
 
     def __init__(self, nice: int = RELOAD_NICE) -> None:
         self.nice = nice
-        self._pending: Optional[Tuple[Tuple, _Build]] = None
+        self._pending: Optional[Tuple[Tuple, Any]] = None
         self._lock = threading.Lock()
         self.in_process = False
         """True once starting a child failed: builds then run in this process."""
@@ -140,11 +161,15 @@ class ModelBuilder:
         if pending is not None:
             pending[1].cancel()
 
-    def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Optional[_Build]:
+    def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Any:
         if self.in_process:
             return None
+        name = model_cache.key(xml, kwargs)
+        cached = model_cache.load(name)
+        if cached is not None:
+            return _Cached(*cached)
         try:
-            return _Build(xml, kwargs, nice)
+            return _Build(xml, kwargs, nice, name)
         except OSError:
             self.in_process = True
             return None
