@@ -49,7 +49,13 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM = (ROOT / 'urdf' / 'arm7.urdf').read_text()
-HEAVY = ARM.replace('<mass value="0.73"/>', '<mass value="1.73"/>')
+
+
+def heavier(k: int) -> str:
+    """Return arm7 with a hand heavier by k grams: a URDF no cache has seen, parsed anew."""
+    return ARM.replace('<mass value="0.73"/>', f'<mass value="{0.73 + 0.001 * k:.3f}"/>')
+
+
 NAMES = [f'joint{i}' for i in range(1, 8)]
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 CLK_TCK = os.sysconf('SC_CLK_TCK')
@@ -214,7 +220,8 @@ def turns(ours: Target, echo: Target, msgs, args) -> dict:
 
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
     """
-    1 kHz into the node while robot_description is set over and over (HEAVY, ARM, ...).
+    1 kHz into the node while robot_description is set over and over, each time to a URDF the
+    node has not seen (so that every set runs a build in the child process).
 
     Return (reloads [(seconds to the answer, successful)], latencies [us] of states sent while
     a set was pending, of the others, states sent in each group).
@@ -229,8 +236,8 @@ def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
         while not stop.is_set():
             start = time.perf_counter()
             pending.set()
-            future = client.set_parameters([Parameter(
-                'robot_description', value=HEAVY if k % 2 == 0 else ARM)])
+            future = client.set_parameters([Parameter('robot_description',
+                                                      value=heavier(k + 1))])
             while not future.done() and not stop.is_set():
                 time.sleep(0.001)
             pending.clear()
@@ -284,6 +291,7 @@ def report(f: dict) -> None:
         print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit}')
     print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
           f'{"":8s}   (of {ours[2]} / {echo[2]} sent)')
+    print(f'{"over 2 ms":28s}{int((ours[0] > 2000).sum()):12d}{int((echo[0] > 2000).sum()):12d}')
     first = f['first']
     print(f'{"start to first torque [s]":28s}{first[0]:12.2f}{first[2]:12.2f}{"":8s}'
           '   2 / 1 (invdyn_node, URDF parsed)')
@@ -299,6 +307,7 @@ def report(f: dict) -> None:
           f'sets answered ({sum(ok for _, ok in reloads)} successful) after '
           f'{min(took, default=0):.2f}-{max(took, default=0):.2f} s each')
     print(f'  states sent during a set: {inside.size} of {sent_in} answered, {_stats(inside)}')
+    print(f'  (the 1 kHz turns above, no reload: {_stats(ours[0])})')
     print(f'  states sent between sets: {outside.size} of {sent_out} answered, '
           f'{_stats(outside)}')
     r = f.get('replay')

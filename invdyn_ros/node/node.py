@@ -272,6 +272,12 @@ def main(args=None) -> int:
                     'robot_description topic instead.')
         print(f'invdyn_node: {err}{hint}', file=sys.stderr)
         return 2
+    try:
+        kind = executors.choose()
+    except ValueError as err:
+        print(f'invdyn_node: {err}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     # Python hands the GIL between threads every 5 ms by default; the parameter and diagnostics
     # threads then could hold a joint state back that long. 0.5 ms keeps it under a period.
     sys.setswitchinterval(SWITCH_INTERVAL)
@@ -279,7 +285,7 @@ def main(args=None) -> int:
     rc = 0
     try:
         node = InverseDynamicsNode()
-        executor = executors.make(node)
+        executor = executors.make(node, kind)
         node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -246,3 +246,12 @@ def test_colcon_build_installs_executables_config_launch(tmp_path):
                           '--params-file', str(bad)], env=env, capture_output=True, text=True,
                          timeout=START_TIMEOUT)
     assert run.returncode == 1 and 'link33' in run.stderr, run.stderr
+
+
+def test_unknown_executor_exits_2(tmp_path):
+    env = ros_env(INVDYN_EXECUTOR='threads')
+    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '--params-file',
+                          str(params_file(tmp_path / 'p.yaml', robot_description=ARM))],
+                         env=env, capture_output=True, text=True, timeout=START_TIMEOUT)
+    assert run.returncode == 2, run.stderr
+    assert "INVDYN_EXECUTOR='threads'" in run.stderr and 'events' in run.stderr, run.stderr
