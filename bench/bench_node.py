@@ -220,9 +220,9 @@ def turns(ours: Target, echo: Target, msgs, args) -> dict:
 
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
     """
-    1 kHz into the node while robot_description is set over and over, each time to a URDF the
-    node has not seen (so that every set runs a build in the child process).
+    Drive 1 kHz into the node while robot_description is set over and over.
 
+    Each set is a URDF the node has not seen, so that every set runs a build in the child.
     Return (reloads [(seconds to the answer, successful)], latencies [us] of states sent while
     a set was pending, of the others, states sent in each group).
     """
