@@ -168,13 +168,26 @@ class _HotView:
 
 
 class _RestExecutor(SingleThreadedExecutor):
-    """A SingleThreadedExecutor for everything of the node outside its hot callback group."""
+    """
+    A SingleThreadedExecutor for everything of the node outside its hot callback group.
+
+    It is the node's ``executor``, so the node wakes it when entities come or go; it passes the
+    wake on to ``also_wake`` (the EventsExecutor), which then picks up hot subscriptions made
+    while spinning (a managed node's, on activation).
+    """
 
     _sigint_gc = None
 
     def __init__(self, hot_group, *, context=None) -> None:
         super().__init__(context=context)
         self._hot_group = hot_group
+        self.also_wake: Optional[Callable[[], None]] = None
+
+    def wake(self) -> None:
+        """Wake this executor and the hot one."""
+        super().wake()
+        if self.also_wake is not None:
+            self.also_wake()
 
     def can_execute(self, entity) -> bool:
         """Leave out the hot group (the EventsExecutor has it)."""
@@ -195,6 +208,7 @@ class EventsRunner:
         self.rest.add_node(node)
         self.hot = EventsExecutor(context=self.context)
         self.hot.add_node(_HotView(node, hot_group))
+        self.rest.also_wake = self.hot.wake
         self._stop = threading.Event()
         self._rest_thread = threading.Thread(target=self._spin_rest, daemon=True,
                                              name='invdyn_rest')
@@ -220,7 +234,6 @@ class EventsRunner:
     def wake(self) -> None:
         """Wake both executors."""
         self.rest.wake()
-        self.hot.wake()
 
     def shutdown(self, timeout_sec: Optional[float] = None) -> bool:
         """Stop both executors and wait for the rest thread."""

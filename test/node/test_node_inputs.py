@@ -217,6 +217,26 @@ def test_incompatible_publisher_is_reported(module_context, capfd):
         h.close()
 
 
+def test_hot_subscription_made_while_spinning_is_served(arm):
+    # What a managed node does on activation: the executor must pick the new entity up.
+    from std_msgs.msg import String
+    got = []
+    sub = arm.node.create_subscription(String, 'late_input', lambda m: got.append(m.data), 10,
+                                       callback_group=arm.node.hot_group)
+    pub = arm.peer.create_publisher(String, 'late_input', 10)
+    try:
+        arm.wait(lambda: pub.get_subscription_count() > 0, 'the late subscription')
+        deadline = time.monotonic() + 10.0
+        while not got and time.monotonic() < deadline:
+            pub.publish(String(data='hello'))
+            time.sleep(0.05)
+        assert got and got[0] == 'hello'
+    finally:
+        arm.peer.destroy_publisher(pub)
+        arm.node.destroy_subscription(sub)
+    arm.torques(NAMES, Q)  # and the node goes on
+
+
 def test_wrench_without_tip_link(module_context):
     h = Harness(module_context, overrides(robot_description=ARM))
     try:
