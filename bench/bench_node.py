@@ -4,7 +4,8 @@ Benchmark invdyn_node against an rclpy echo node: JointState in, torques out.
 
 Both run as their own processes, side by side, each in a namespace of its own. The echo
 (SingleThreadedExecutor, message objects in and out) republishes each state without computing:
-the floor of rclpy + DDS, and the anchor of every ratio. This process publishes arm7 joint
+the anchor of every ratio; a raw echo (EventsExecutor, bytes in and out) is printed beside as
+the floor of the node's own path through rclpy + DDS. This process publishes arm7 joint
 states (pre-serialised bytes, only the stamp patched) and receives the answers as bytes on an
 EventsExecutor, so that it takes little of the two cores itself. Printed, from one run:
 
@@ -77,6 +78,32 @@ def echo_main(namespace: str) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def raw_echo_main(namespace: str) -> None:
+    """
+    Run the floor: republish each joint state's bytes as the answer (raw in, bytes out).
+
+    An EventsExecutor driven as invdyn_node drives its own: this is what rclpy + DDS cost per
+    message on the node's path, with nothing decoded, computed or encoded.
+    """
+    from rclpy.task import Future
+    rclpy.init()
+    node = rclpy.create_node('raw_echo', namespace=namespace)
+    pub = node.create_publisher(JointState, 'feedforward_torques', QOS)
+    node.create_subscription(JointState, 'joint_states', pub.publish, QOS, raw=True)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    never = Future()
+    try:
+        while rclpy.ok():
+            executor.spin_until_future_complete(never, timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
 
@@ -201,14 +228,14 @@ def settle() -> None:
     time.sleep(0.3)
 
 
-def turns(ours: Target, echo: Target, msgs, args) -> dict:
+def turns(targets: List[Target], msgs, args) -> dict:
     """1 kHz in alternating turns; return {label: (latencies [us], answered, sent, CPU [s])}."""
-    found = {t.label: [[], 0, 0.0] for t in (ours, echo)}
-    for target in (ours, echo):  # warm both paths before measuring
+    found = {t.label: [[], 0, 0.0] for t in targets}
+    for target in targets:  # warm every path before measuring
         drive(target, msgs, 0.5, args.rate, measured=False)
     settle()
     for _ in range(args.turns):
-        for target in (echo, ours):
+        for target in targets:
             cpu = cpu_seconds(target.proc.pid)
             sent = drive(target, msgs, args.turn_seconds, args.rate)
             settle()
@@ -223,7 +250,7 @@ def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
     Drive 1 kHz into the node while robot_description is set over and over.
 
     Each set is a URDF the node has not seen, so that every set runs a build in the child.
-    Return (reloads [(seconds to the answer, successful)], latencies [us] of states sent while
+    Return (reloads [(seconds, successful, answered)], latencies [us] of states sent while
     a set was pending, of the others, states sent in each group).
     """
     client = AsyncParameterClient(driver, f'{ours.namespace}/inverse_dynamics')
@@ -241,9 +268,8 @@ def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
             while not future.done() and not stop.is_set():
                 time.sleep(0.001)
             pending.clear()
-            if future.done():
-                reloads.append((time.perf_counter() - start,
-                                future.result().results[0].successful))
+            reloads.append((time.perf_counter() - start, future.done()
+                            and future.result().results[0].successful, future.done()))
             k += 1
             stop.wait(0.3)
     thread = threading.Thread(target=loop)
@@ -279,19 +305,23 @@ def report(f: dict) -> None:
           f'{f["executor"]}; load average at start {load}')
     print(f'{args.rate:g} Hz, {args.turns} alternating turns x {args.turn_seconds:g} s '
           f'per node:')
-    print(f'{"":28s}{"invdyn_node":>12s}{"echo":>12s}{"ratio":>8s}   must / goal')
-    ours, echo = f['turns']['invdyn_node'], f['turns']['echo']
-    cpu = [t[3] / max(t[1], 1) * 1e6 for t in (ours, echo)]
+    print(f'{"":28s}{"invdyn_node":>12s}{"echo":>12s}{"ratio":>8s}   must / goal'
+          f'{"raw echo":>12s}')
+    ours, echo, floor = (f['turns'][k] for k in ('invdyn_node', 'echo', 'raw echo'))
+    cpu = [t[3] / max(t[1], 1) * 1e6 for t in (ours, echo, floor)]
     print(f'{"CPU per joint state [us]":28s}{cpu[0]:12.1f}{cpu[1]:12.1f}'
-          f'{cpu[0] / cpu[1]:8.2f}   0.4 / 0.25')
-    for name, p, limit in (('latency p50 [us]', 50, '1.0 / 0.8'),
-                           ('latency p99 [us]', 99, '1.5 / 1.0'),
-                           ('latency p99.9 [us]', 99.9, ''), ('latency max [us]', 100, '')):
-        x, y = np.percentile(ours[0], p), np.percentile(echo[0], p)
-        print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit}')
+          f'{cpu[0] / cpu[1]:8.2f}   0.4 / 0.25 {cpu[2]:12.1f}')
+    for name, p, limit in (('latency p50 [us]', 50, '1.0 / 0.8 '),
+                           ('latency p99 [us]', 99, '1.5 / 1.0 '),
+                           ('latency p99.9 [us]', 99.9, ' ' * 10),
+                           ('latency max [us]', 100, ' ' * 10)):
+        x, y, z = (np.percentile(t[0], p) for t in (ours, echo, floor))
+        print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit} {z:12.1f}')
     print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
-          f'{"":8s}   (of {ours[2]} / {echo[2]} sent)')
-    print(f'{"over 2 ms":28s}{int((ours[0] > 2000).sum()):12d}{int((echo[0] > 2000).sum()):12d}')
+          f'{"":8s}   {"":10s} {_pct(floor[1], floor[2]):>12s}   (of {ours[2]} sent each)')
+    print(f'{"over 2 ms":28s}' + ''.join(f'{int((t[0] > 2000).sum()):12d}'
+                                         for t in (ours, echo)) + f'{"":22s}'
+          f'{int((floor[0] > 2000).sum()):12d}')
     first = f['first']
     print(f'{"start to first torque [s]":28s}{first[0]:12.2f}{first[2]:12.2f}{"":8s}'
           '   2 / 1 (invdyn_node, URDF parsed)')
@@ -302,10 +332,11 @@ def report(f: dict) -> None:
         print(f'{args.fast_rate:g} Hz for {args.fast_seconds:g} s, invdyn_node alone, run {k}: '
               f'answered {answered} of {sent} ({_pct(answered, sent)})   must 99.9 %')
     reloads, inside, outside, sent_in, sent_out = f['reload']
-    took = [t for t, _ in reloads]
-    print(f'reload loop, 1 kHz for {args.reload_seconds:g} s: {len(reloads)} robot_description '
-          f'sets answered ({sum(ok for _, ok in reloads)} successful) after '
-          f'{min(took, default=0):.2f}-{max(took, default=0):.2f} s each')
+    took = [t for t, _, done in reloads if done]
+    print(f'reload loop, 1 kHz for {args.reload_seconds:g} s: {len(took)} robot_description '
+          f'sets answered ({sum(ok for _, ok, _ in reloads)} successful) after '
+          f'{min(took, default=0):.2f}-{max(took, default=0):.2f} s each, '
+          f'{len(reloads) - len(took)} still building at the end')
     print(f'  states sent during a set: {inside.size} of {sent_in} answered, {_stats(inside)}')
     print(f'  (the 1 kHz turns above, no reload: {_stats(ours[0])})')
     print(f'  states sent between sets: {outside.size} of {sent_out} answered, '
@@ -332,9 +363,13 @@ def main(argv=None) -> int:
     parser.add_argument('--reload-seconds', type=float, default=8.0)
     parser.add_argument('--no-replay', action='store_true')
     parser.add_argument('--echo', metavar='NAMESPACE', help=argparse.SUPPRESS)
+    parser.add_argument('--raw-echo', metavar='NAMESPACE', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.echo:
         echo_main(args.echo)
+        return 0
+    if args.raw_echo:
+        raw_echo_main(args.raw_echo)
         return 0
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     # Never the user's domain 0 when run by hand (make bench sets its own); children inherit it.
@@ -365,7 +400,7 @@ def main(argv=None) -> int:
         def node_cmd(ns: str) -> List[str]:
             return [str(exe), '--ros-args', '-r', f'__ns:={ns}', '--params-file', str(params)]
         ours = Target('invdyn_node', driver, f'/{tag}_node', node_cmd(f'/{tag}_node'))
-        echo = None
+        echo = floor = None
         figures = {'load_before': load_before, 'args': args}
         try:
             wait_first_answer(ours, msgs, 60.0)
@@ -375,7 +410,10 @@ def main(argv=None) -> int:
             echo = Target('echo', driver, f'/{tag}_echo',
                           [sys.executable, __file__, '--echo', f'/{tag}_echo'])
             wait_first_answer(echo, msgs, 60.0)
-            figures['turns'] = turns(ours, echo, msgs, args)
+            floor = Target('raw echo', driver, f'/{tag}_raw',
+                           [sys.executable, __file__, '--raw-echo', f'/{tag}_raw'])
+            wait_first_answer(floor, msgs, 60.0)
+            figures['turns'] = turns([echo, floor, ours], msgs, args)
             figures['fast'] = []
             for _ in range(2):
                 sent = drive(ours, msgs, args.fast_seconds, args.fast_rate)
@@ -388,7 +426,7 @@ def main(argv=None) -> int:
                                         ours.stderr().splitlines() if 'executor: ' in line),
                                        '?')
         finally:
-            for target in (ours, echo):
+            for target in (ours, echo, floor):
                 if target is not None:
                     target.stop()
         if not args.no_replay:

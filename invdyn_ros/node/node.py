@@ -11,6 +11,7 @@ older than their timeouts. The three inputs arrive as CDR bytes and the answers 
 is parsed in a child process (:mod:`invdyn_ros.live.builder`), so a build never blocks a torque.
 """
 import dataclasses
+import gc
 import sys
 import threading
 import time
@@ -53,9 +54,16 @@ class StartupError(RuntimeError):
 
 
 class InverseDynamicsNode(Node):
-    """The ``inverse_dynamics`` node; raises StartupError if it cannot start."""
+    """
+    The ``inverse_dynamics`` node; raises StartupError if it cannot start.
 
-    def __init__(self, **kwargs) -> None:
+    ``freeze_gc`` (main() sets it: the process is the node's): after start-up and after each
+    model install, gc.freeze() keeps what exists out of Python's cyclic collector, whose full
+    pass over a process with numba loaded takes ~0.1 s, during which no torque goes out.
+    """
+
+    def __init__(self, freeze_gc: bool = False, **kwargs) -> None:
+        self._freeze_gc = freeze_gc
         super().__init__(NODE_NAME, **kwargs)
         try:
             self._setup()
@@ -135,6 +143,8 @@ class InverseDynamicsNode(Node):
         self._diag_thread.start()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._post_set_parameters)
+        if self._freeze_gc:
+            gc.freeze()  # start-up's objects: imports, kernels
 
     @property
     def config(self) -> Optional[Config]:
@@ -143,6 +153,8 @@ class InverseDynamicsNode(Node):
 
     def _install(self, cfg: Config, source: str) -> None:
         self.path.config = cfg  # one reference: the torque path sees the old or the new, whole
+        if self._freeze_gc:
+            gc.freeze()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
                                f'{", ".join(cfg.joints)}')
 
@@ -284,7 +296,7 @@ def main(args=None) -> int:
     node = executor = None
     rc = 0
     try:
-        node = InverseDynamicsNode()
+        node = InverseDynamicsNode(freeze_gc=True)
         executor = executors.make(node, kind)
         node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()
