@@ -122,6 +122,7 @@ class ModelBuilder:
     def __init__(self, nice: int = RELOAD_NICE) -> None:
         self.nice = nice
         self._pending: Optional[Tuple[Tuple, Any]] = None
+        self._running: set = set()
         self._lock = threading.Lock()
         self.in_process = False
         """True once starting a child failed: builds then run in this process."""
@@ -147,7 +148,13 @@ class ModelBuilder:
         build = pending[1] if pending is not None else self._start(xml, kwargs, self.nice)
         if build is None:
             return RobotModel.from_urdf_string(xml, **kwargs)
-        status, value, caught = build.result()
+        with self._lock:
+            self._running.add(build)
+        try:
+            status, value, caught = build.result()
+        finally:
+            with self._lock:
+                self._running.discard(build)
         for message in caught:
             warnings.warn(message, stacklevel=2)
         if status == 'error':
@@ -155,11 +162,12 @@ class ModelBuilder:
         return RobotModel(**value)
 
     def close(self) -> None:
-        """Stop a prefetched build nobody asked for."""
+        """Stop every child still building (a waiting call then raises RuntimeError)."""
         with self._lock:
             pending, self._pending = self._pending, None
-        if pending is not None:
-            pending[1].cancel()
+            running = list(self._running)
+        for build in running + ([pending[1]] if pending is not None else []):
+            build.cancel()
 
     def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Any:
         if self.in_process:

@@ -166,7 +166,7 @@ class InverseDynamicsNode(Node):
     # ------------------------------------------------------------------ refusals
     def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
         suppressed = self.activity.refuse(f'{topic}/{key}', time.monotonic())
-        if suppressed is None:
+        if suppressed is None or not self.context.ok():  # shutting down: builds were stopped
             return
         more = f' ({suppressed} more since the last warning)' if suppressed else ''
         log = self.get_logger().error if error else self.get_logger().warning
@@ -237,15 +237,19 @@ class InverseDynamicsNode(Node):
             self._install(cfg, 'a parameter change (' + ', '.join(p.name for p in changed)
                           + ')')
 
+    def stop_builds(self) -> None:
+        """Stop the model builds still running (their reloads are then refused)."""
+        builder = getattr(self, '_builder', None)
+        if builder is not None:
+            builder.close()
+
     def destroy_node(self) -> None:
         """Stop the diagnostics thread, then destroy the node."""
         stop = getattr(self, '_diag_stop', None)
         if stop is not None:
             stop.set()
             self._diag_thread.join()
-        builder = getattr(self, '_builder', None)
-        if builder is not None:
-            builder.close()
+        self.stop_builds()
         super().destroy_node()
 
     # ------------------------------------------------------------------ diagnostics (thread)
@@ -311,6 +315,8 @@ def main(args=None) -> int:
             raise
     finally:
         try:
+            if node is not None:
+                node.stop_builds()  # a reload's child would hold the shutdown up
             if executor is not None:
                 executor.shutdown()
             if node is not None:

@@ -255,3 +255,26 @@ def test_unknown_executor_exits_2(tmp_path):
                          env=env, capture_output=True, text=True, timeout=START_TIMEOUT)
     assert run.returncode == 2, run.stderr
     assert "INVDYN_EXECUTOR='threads'" in run.stderr and 'events' in run.stderr, run.stderr
+
+
+def test_sigterm_during_a_reload_exits_cleanly(ros_context, tmp_path):
+    # The reload's child is stopped: the node neither waits for it nor logs its end as a fault.
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    ns = f'/proc{os.getpid()}_reload'
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM))
+    peer = Peer(ros_context, ns)
+    try:
+        peer.first_answer(proc)
+        client = AsyncParameterClient(peer.node, 'inverse_dynamics')
+        assert client.wait_for_services(timeout_sec=START_TIMEOUT)
+        client.set_parameters([Parameter('robot_description', value=ARM.replace(
+            '<mass value="0.73"/>', f'<mass value="{0.5 + os.getpid() % 1000 / 1e4}"/>'))])
+        time.sleep(0.3)  # not a timing assertion: lets the set reach the node
+        rc, out, err = stop(proc, signal.SIGTERM)
+    finally:
+        peer.close()
+        if proc.poll() is None:
+            stop(proc, signal.SIGINT)
+    assert rc == 0, err
+    assert 'Traceback' not in err and 'model builder process exited' not in err, err
