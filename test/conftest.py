@@ -8,33 +8,31 @@ own conftest), and elsewhere each test that asks for an rclpy context or calls p
 A missing rclpy never makes collection fail.
 """
 import os
+import shutil
+import tempfile
 
-from optional import NO_RCLPY
+from contexts import fresh_context
 import pytest
 
 os.environ.setdefault('ROS_DOMAIN_ID', '61')
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# The node's model cache of the run's own (inherited by node processes): never the user's.
+_MODEL_CACHE = tempfile.mkdtemp(prefix='invdyn_test_models_')
+os.environ['INVDYN_MODEL_CACHE'] = _MODEL_CACHE
 
 
-def _context():
-    # Imported here: tests that must run without rclpy (bag checks) share this conftest.
-    rclpy = pytest.importorskip('rclpy', reason=NO_RCLPY)
-    from rclpy.context import Context
-    context = Context()
-    rclpy.init(context=context)
-    try:
-        yield context
-    finally:
-        rclpy.try_shutdown(context=context)
+def pytest_sessionfinish(session, exitstatus):
+    """Remove the run's model cache."""
+    shutil.rmtree(_MODEL_CACHE, ignore_errors=True)
 
 
 @pytest.fixture
 def ros_context():
     """Yield an initialised rclpy Context of the test's own; it is shut down afterwards."""
-    yield from _context()
+    yield from fresh_context()
 
 
 @pytest.fixture(scope='module')
 def module_context():
     """Yield one initialised rclpy Context shared by a test module's node harnesses."""
-    yield from _context()
+    yield from fresh_context()
