@@ -22,7 +22,7 @@ import pickle
 import subprocess
 import sys
 import threading
-from typing import Any, Dict, List, Optional, Tuple, TYPE_CHECKING
+from typing import Any, cast, Dict, List, Optional, Set, Tuple, TYPE_CHECKING, Union
 import warnings
 
 from invdyn_ros.live import model_cache
@@ -37,6 +37,11 @@ RELOAD_NICE = 10
 node's own priority, comes first. A prefetched build (at start) runs at the node's priority."""
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
 
+_Key = Tuple[Any, Tuple[Tuple[str, str], ...]]
+"""A build's identity: the URDF and its keyword arguments (name, repr of the value)."""
+_Answer = Tuple[str, Any, List[Warning]]
+"""('ok', constructor kwargs, warnings) or ('error', exception, warnings)."""
+
 
 class _Arguments:
     """Stands in for RobotModel in the child: keeps the keyword arguments it is built with."""
@@ -45,7 +50,7 @@ class _Arguments:
         self.kwargs = kwargs
 
 
-def _key(xml: Any, kwargs: Dict[str, Any]) -> Tuple:
+def _key(xml: Any, kwargs: Dict[str, Any]) -> _Key:
     return (xml, tuple(sorted((k, repr(v)) for k, v in kwargs.items())))
 
 
@@ -53,9 +58,9 @@ class _Cached:
     """A build answered from the disk cache."""
 
     def __init__(self, kwargs: Dict[str, Any], caught: List[Warning]) -> None:
-        self._answer = ('ok', kwargs, caught)
+        self._answer: _Answer = ('ok', kwargs, caught)
 
-    def result(self) -> Tuple:
+    def result(self) -> _Answer:
         """Return ('ok', constructor kwargs, warnings)."""
         return self._answer
 
@@ -76,10 +81,10 @@ class _Build:
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
         self.request = pickle.dumps((xml, kwargs, nice))
         self.name = name
-        self._done: Optional[Tuple] = None
+        self._done: Optional[_Answer] = None
         self._lock = threading.Lock()
 
-    def result(self) -> Tuple:
+    def result(self) -> _Answer:
         """Return ('ok', constructor kwargs, warnings) or ('error', exception, warnings)."""
         with self._lock:
             if self._done is None:
@@ -88,7 +93,7 @@ class _Build:
                     model_cache.store(self.name, self._done[1], self._done[2])
             return self._done
 
-    def _wait(self) -> Tuple:
+    def _wait(self) -> _Answer:
         try:
             out, err = self.proc.communicate(self.request, timeout=BUILD_TIMEOUT)
         except subprocess.TimeoutExpired:
@@ -101,13 +106,17 @@ class _Build:
             return 'error', RuntimeError(
                 f'the model builder process exited with status {self.proc.returncode}: '
                 + ' | '.join(tail)), []
-        return pickle.loads(out)  # our own child's answer: trusted
+        return cast(_Answer, pickle.loads(out))  # our own child's answer: trusted
 
     def cancel(self) -> None:
         """Stop the child if it still runs."""
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
+
+
+_Job = Union[_Cached, _Build]
+"""A build that answers :meth:`result` and can be cancelled."""
 
 
 class ModelBuilder:
@@ -121,8 +130,8 @@ class ModelBuilder:
 
     def __init__(self, nice: int = RELOAD_NICE) -> None:
         self.nice = nice
-        self._pending: Optional[Tuple[Tuple, Any]] = None
-        self._running: set = set()
+        self._pending: Optional[Tuple[_Key, _Job]] = None
+        self._running: Set[_Job] = set()
         self._lock = threading.Lock()
         self.in_process = False
         """True once starting a child failed: builds then run in this process."""
@@ -169,7 +178,7 @@ class ModelBuilder:
         for build in running + ([pending[1]] if pending is not None else []):
             build.cancel()
 
-    def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Any:
+    def _start(self, xml: Any, kwargs: Dict[str, Any], nice: int) -> Optional[_Job]:
         if self.in_process:
             return None
         name = model_cache.key(xml, kwargs)
@@ -193,6 +202,7 @@ def _child() -> int:
     from invdyn_ros.description.urdf import model_from_urdf_string
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter('always')
+        answer: Tuple[str, Any]
         try:
             answer = ('ok', model_from_urdf_string(_Arguments, xml, **kwargs).kwargs)
         except Exception as err:  # noqa: B902 - handed to the parent, which raises it

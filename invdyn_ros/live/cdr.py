@@ -35,11 +35,10 @@ class CdrError(ValueError):
     """Bytes that are not a well-formed message of the expected type; says where and why."""
 
 
-class Array(NamedTuple):
-    """A float64[] field: offset of its first value and its length."""
-
-    offset: int
-    count: int
+# The functional form: a field named ``count`` shadows tuple.count, which mypy refuses in the
+# class form (the field is what callers read; nobody counts items of an Array).
+Array = NamedTuple('Array', [('offset', int), ('count', int)])
+Array.__doc__ = """A float64[] field: offset of its first value and its length."""
 
 
 class _Walker:
@@ -86,7 +85,8 @@ class _Walker:
     def count(self, field: str) -> int:
         """Read a sequence length or string length (uint32)."""
         self._align(4)
-        return self._u32.unpack_from(self.buf, self._take(4, f'the length of {field}', True))[0]
+        n: int = self._u32.unpack_from(self.buf, self._take(4, f'the length of {field}', True))[0]
+        return n
 
     def string(self, field: str) -> str:
         """Read a string: its length (with the NUL), its UTF-8 bytes, the NUL."""

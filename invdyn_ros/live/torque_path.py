@@ -15,7 +15,7 @@ torques: :class:`JointStateEntry` also locates the measured ``effort`` of the me
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, NamedTuple, Optional, Tuple, Union
+from typing import Any, Callable, cast, final, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.errors import DynamicsError, StateError
 from invdyn_ros.live import cdr
@@ -31,6 +31,7 @@ _M_F = np.array([3, 4, 5, 0, 1, 2], dtype=np.intp)
 """WrenchStamped carries (force, torque); invdyn_ros orders wrenches (m, f)."""
 
 
+@final  # never subclassed: ``type(entry) is Refusal`` tells mypy the other branch's type
 class Refusal(NamedTuple):
     """Why a message is refused: a counter ``key`` and a human ``detail``."""
 
@@ -74,7 +75,7 @@ class WrenchEntry(NamedTuple):
 
 def joint_state_entry(cfg: Config, buf: bytes) -> Union[JointStateEntry, Refusal]:
     """Return the (cached) entry of a JointState's layout, or the Refusal of malformed bytes."""
-    entry = cfg.js_layouts.find(buf)
+    entry: Optional[JointStateEntry] = cfg.js_layouts.find(buf)
     if entry is not None:
         return entry
     try:
@@ -93,13 +94,13 @@ def joint_state_entry(cfg: Config, buf: bytes) -> Union[JointStateEntry, Refusal
     elif pos.count != n or vel.count not in (0, n):
         refusal = Refusal('length_mismatch', f'{n} names, {pos.count} positions, '
                                              f'{vel.count} velocities')
-    return cfg.js_layouts.add(JointStateEntry(js.layout, js.names, refusal, plan.take, pos,
-                                              vel, eff))
+    return cast(JointStateEntry, cfg.js_layouts.add(JointStateEntry(
+        js.layout, js.names, refusal, plan.take, pos, vel, eff)))
 
 
 def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
     """Return the (cached) entry of a JointTrajectory's layout, or the Refusal of bad bytes."""
-    entry = cfg.acc_layouts.find(buf)
+    entry: Optional[AccelEntry] = cfg.acc_layouts.find(buf)
     if entry is not None:
         return entry
     try:
@@ -118,13 +119,13 @@ def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
         refusal = Refusal('malformed', f"joint_names: '{plan.duplicate[:100]}' repeats")
     elif not plan.dst.size:
         refusal = Refusal('malformed', f'joint_names [{listed(names)}] name no model joint')
-    return cfg.acc_layouts.add(AccelEntry(tr.layout, names, refusal, plan.dst, plan.src,
-                                          values, np.zeros(plan.src.size)))
+    return cast(AccelEntry, cfg.acc_layouts.add(AccelEntry(
+        tr.layout, names, refusal, plan.dst, plan.src, values, np.zeros(plan.src.size))))
 
 
 def wrench_entry(cfg: Config, buf: bytes) -> Union[WrenchEntry, Refusal]:
     """Return the (cached) entry of a WrenchStamped's layout, or the Refusal of bad bytes."""
-    entry = cfg.wrench_layouts.find(buf)
+    entry: Optional[WrenchEntry] = cfg.wrench_layouts.find(buf)
     if entry is not None:
         return entry
     try:
@@ -137,10 +138,11 @@ def wrench_entry(cfg: Config, buf: bytes) -> Union[WrenchEntry, Refusal]:
         frame = None
     elif frame not in cfg.frames:
         refusal = Refusal('unknown_frame', f"frame_id '{frame}' is not a link of the model")
-    return cfg.wrench_layouts.add(WrenchEntry(wl.layout, frame, refusal, wl.offset))
+    return cast(WrenchEntry, cfg.wrench_layouts.add(WrenchEntry(wl.layout, frame, refusal,
+                                                                wl.offset)))
 
 
-def nonfinite_joints(names, take: np.ndarray, q: np.ndarray, v: np.ndarray) -> str:
+def nonfinite_joints(names: Sequence[str], take: np.ndarray, q: np.ndarray, v: np.ndarray) -> str:
     """Name the model joints whose position or velocity is NaN/inf (for the warning)."""
     bad = [names[take[k]] for k in range(len(take))
            if not (np.isfinite(q[k]) and np.isfinite(v[k]))]
@@ -183,13 +185,14 @@ class TorquePath:
                         'robot_description)')
             return
         entry = joint_state_entry(cfg, buf)
-        if entry.__class__ is Refusal:
+        if type(entry) is Refusal:
             self.reject('joint_states', entry.key, entry.detail)
             return
         if entry.refusal is not None:
             self.reject('joint_states', entry.refusal.key, entry.refusal.detail)
             return
         q, v, dtype, take = cfg.q, cfg.v, entry.layout.dtype, entry.take
+        assert take is not None  # None only with a missing joint, refused above
         pos, vel = entry.position, entry.velocity
         np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
         if vel.count:
@@ -258,7 +261,7 @@ class TorquePath:
         if cfg is None:
             return
         entry = accel_entry(cfg, buf)
-        refusal = entry if entry.__class__ is Refusal else (
+        refusal = entry if type(entry) is Refusal else (
             entry.refusal or self._check_accelerations(cfg, buf, entry))
         if refusal is not None:
             self.reject(topic, refusal.key, refusal.detail)
@@ -268,6 +271,7 @@ class TorquePath:
     @staticmethod
     def _check_accelerations(cfg: Config, buf: bytes, entry: AccelEntry) -> Optional[Refusal]:
         given, values = entry.scratch, entry.values
+        assert values is not None  # None only without points, refused by accel_entry
         np.frombuffer(buf, entry.layout.dtype, values.count, values.offset).take(
             entry.src, out=given)
         largest = np.abs(given).max()
@@ -295,7 +299,7 @@ class TorquePath:
                         'tip_link is not set, so a tip wrench has nowhere to act')
             return
         entry = wrench_entry(cfg, buf)
-        if entry.__class__ is Refusal:
+        if type(entry) is Refusal:
             self.reject(topic, entry.key, entry.detail)
             return
         w = cfg.w_scratch
