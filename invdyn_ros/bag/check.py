@@ -86,7 +86,7 @@ def _tip_link(args, reader: BagReader, topic: Optional[str]) -> Optional[str]:
     # Read until the first named frame, usually the first message; the pass refuses a second.
     for _, _, raw in reader.messages([topic]):
         layout = fastcdr.wrench_stamped_layout(raw) if reader.kind != 'rosbag1' else None
-        frame = layout[0] if layout else reader.deserialize(raw, topic).header.frame_id
+        frame = layout.frame_id if layout else reader.deserialize(raw, topic).header.frame_id
         if frame:
             return frame
     return None

@@ -260,8 +260,7 @@ def joint_state_cdrs(stamps: np.ndarray, names: Sequence[str], effort: np.ndarra
     """
     count, n = effort.shape
     template = joint_state_cdr(0, names, effort=np.zeros(n))
-    _, _, arrays = fastcdr.joint_state_layout(template)
-    data = arrays[2][2]  # the effort array's first double
+    data = fastcdr.joint_state_layout(template).arrays['effort'].offset  # its first double
     block = np.tile(np.frombuffer(template, dtype=np.uint8), (count, 1))
     stamps = np.asarray(stamps, dtype=np.int64)
     block[:, 4:8] = (stamps // 1_000_000_000).astype('<i4').view(np.uint8).reshape(count, 4)

@@ -212,7 +212,7 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
     template = bytes(store.serialize_cdr(types['sensor_msgs/msg/JointState'](
         header=header, name=names, position=np.zeros(n), velocity=np.zeros(n),
         effort=np.zeros(n)), 'sensor_msgs/msg/JointState'))
-    _, _, arrays = fastcdr.joint_state_layout(template)
+    arrays = fastcdr.joint_state_layout(template).arrays
     tau = model.inverse_dynamics(traj.q, traj.v, traj.a) if tau is None else tau
     stamps = start_ns + np.round(traj.t * 1e9).astype(np.int64)
     writer = Writer2(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
@@ -228,7 +228,8 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
         buf = np.tile(np.frombuffer(template, dtype=np.uint8), (len(st), 1))
         buf[:, 4:8] = (st // 10 ** 9).astype('<i4').view(np.uint8).reshape(-1, 4)
         buf[:, 8:12] = (st % 10 ** 9).astype('<u4').view(np.uint8).reshape(-1, 4)
-        for (_, _, data, _), values in zip(arrays, (traj.q, traj.v, tau)):
+        for field, values in zip(('position', 'velocity', 'effort'), (traj.q, traj.v, tau)):
+            data = arrays[field].offset
             buf[:, data:data + 8 * n] = np.ascontiguousarray(
                 values[rows], dtype='<f8').view(np.uint8).reshape(len(st), 8 * n)
         for k in range(len(st)):
