@@ -58,6 +58,27 @@ def run_json(capsys, *argv):
     return rc, (json.loads(out.out) if out.out.strip() else None), out.err
 
 
+def assert_same(a, b, rtol=1e-12):
+    """
+    Assert two JSON reports equal: every string, count and key exactly, floats to ``rtol``.
+
+    Not bit for bit: a process that compiled the kernels and one that loaded them from numba's
+    disk cache can differ in the last bit of a torque (seen on fresh CI clones).
+    """
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), (a.keys(), b.keys())
+        for key in a:
+            assert_same(a[key], b[key], rtol)
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), (a, b)
+        for x, y in zip(a, b):
+            assert_same(x, y, rtol)
+    elif isinstance(a, float) or isinstance(b, float):
+        assert a == pytest.approx(b, rel=rtol, abs=1e-15), (a, b)
+    else:
+        assert a == b, (a, b)
+
+
 def test_expansion_of_directories_and_globs(logs):
     """Directories of bags are searched, globs matched, duplicates dropped, order kept."""
     a, b = logs / 'robot_a', logs / 'robot_b'
@@ -103,7 +124,7 @@ def test_many_bags_one_corrupt(logs, capsys):
     for item in good:
         rc1, alone, _ = run_json(capsys, item['bag'])
         assert rc1 == 0
-        assert {**alone, 'error': None} == item  # the single-bag object plus `error`
+        assert_same({**alone, 'error': None}, item)  # the single-bag object plus `error`
         assert item['samples'] == 1000
     # Only joint2's residual grows night by night (the friction); the others stay small.
     rms = np.array([i['rms_error'] for i in good])
@@ -142,7 +163,7 @@ def test_per_bag_plots_outputs_and_trend(logs, tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / 'out').iterdir()) == ['day0', 'day1']
     assert (tmp_path / 'trend.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     rc, items, _ = run_json(capsys, tmp_path / 'out', '--reference-topic', '/computed_torques')
-    assert rc == 0 and all(max(i['max_abs_error']) == 0.0 for i in items)
+    assert rc == 0 and all(max(i['max_abs_error']) < 1e-12 for i in items)
     from invdyn_ros.bag.fleet_report import trend
     assert trend(items + [{'bag': 'x', 'start_time': None, 'error': 'bad'}],
                  str(tmp_path / 't2.png')) == 2
@@ -166,4 +187,4 @@ def test_ray_equals_local(logs, capsys):
     done = ray_local.run(2, [sys.executable, '-m', 'invdyn_ros.cli.check', str(logs),
                              '--json', '--ray', '{address}'])
     assert done.returncode == 2, done.stderr
-    assert json.loads(done.stdout) == local
+    assert_same(json.loads(done.stdout), local)
