@@ -8,6 +8,7 @@ dynamics with every term; batches equal single states; friction with zero offset
 """
 from invdyn_ros import ModelParameters, ParametersError, RobotModel
 import numpy as np
+import pinocchio as pin
 import pytest
 from tools.pin_oracle import assert_close, BUNDLED, PinOracle, random_states, urdf_text
 
@@ -36,6 +37,8 @@ def _friction(params, names, v):
     return out
 
 
+@pytest.mark.skipif(int(pin.__version__.split('.')[0]) < 3,
+                    reason="Pinocchio 2's rnea ignores model.armature (3.0 added it)")
 @pytest.mark.parametrize('robot', BUNDLED)
 def test_armature_against_pinocchio(robot):
     xml = urdf_text(robot)
