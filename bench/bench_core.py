@@ -125,6 +125,33 @@ def main() -> int:
     ours = per_call_us(lambda i: model.mass_matrix(q1[i & k]), CALLS, ROUNDS)
     anchor = per_call_us(lambda i: pin.crba(pmodel, pdata, qp1[i & k]), CALLS, ROUNDS)
     line('mass_matrix single', ours, 'us/call', 'pin.crba', anchor)
+
+    model.coriolis_matrix(q1[0], v1[0])
+    ours = per_call_us(lambda i: model.coriolis_matrix(q1[i & k], v1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: pin.computeCoriolisMatrix(pmodel, pdata, qp1[i & k],
+                                                             vp1[i & k]), CALLS, ROUNDS)
+    line('coriolis_matrix single', ours, 'us/call', 'pin.computeCoriolisMatrix', anchor)
+
+    # The observer's terms p = M v and g − Cᵀv; Pinocchio has no call for Cᵀv, so the anchor is
+    # the three calls that give them (crba, computeCoriolisMatrix, computeGeneralizedGravity).
+    def pin_momentum(i: int) -> object:
+        qp, vp = qp1[i & k], vp1[i & k]
+        M = pin.crba(pmodel, pdata, qp)
+        C = pin.computeCoriolisMatrix(pmodel, pdata, qp, vp)
+        return M @ vp, pin.computeGeneralizedGravity(pmodel, pdata, qp) - C.T @ vp
+
+    model.momentum_terms(q1[0], v1[0])
+    ours = per_call_us(lambda i: model.momentum_terms(q1[i & k], v1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(pin_momentum, CALLS, ROUNDS)
+    line('momentum_terms single', ours, 'us/call', 'pin crba+C+g', anchor)
+
+    tipped = RobotModel.from_urdf_string(xml, tip_link='tool0')
+    tipped.tip_jacobian(q1[0])
+    fid = pmodel.getFrameId('tool0', pin.BODY)
+    ours = per_call_us(lambda i: tipped.tip_jacobian(q1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: pin.computeFrameJacobian(pmodel, pdata, qp1[i & k], fid,
+                                                            pin.LOCAL), CALLS, ROUNDS)
+    line('tip_jacobian single', ours, 'us/call', 'pin.computeFrameJacobian', anchor)
     return 0
 
 

@@ -252,6 +252,24 @@ class PinOracle:
         return self._each(lambda q1, v1, t1, w: self._fd1(q1, v1, t1, tip_link, w),
                           q, v, tau, wrench=tip_wrench)
 
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """
+        Return C (n, n) or (N, n, n) = P^T C_pin(P v) P from pin.computeCoriolisMatrix.
+
+        Pinocchio's C is the Christoffel one; with q_pin = P q + offset the reduced Christoffel
+        symbols are those of P^T M_pin P, so the projection holds for mimic joints too.
+        """
+        return self._each(lambda q1, v1, w: self.P.T @ pin.computeCoriolisMatrix(
+            self.model, self.data, self.q_pin(q1), self.P @ v1) @ self.P, q, v)
+
+    def tip_jacobian(self, q, link: str) -> np.ndarray:
+        """Return the body Jacobian (6, n) of a link frame, rows (omega, v) in its own axes."""
+        def one(q1, w):
+            fid = self.model.getFrameId(link, pin.BODY)
+            J = pin.computeFrameJacobian(self.model, self.data, self.q_pin(q1), fid, pin.LOCAL)
+            return np.vstack((J[3:], J[:3])) @ self.P
+        return self._each(one, q)
+
     def frame_transform(self, q, link: str) -> np.ndarray:
         """Return T_base_link (4x4) of a link (a Pinocchio BODY frame) at q (n,)."""
         pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))

@@ -16,6 +16,7 @@ from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
 from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.spatial import inv_T
+from invdyn_ros.core.velocity import VelocityTerms
 from invdyn_ros.errors import DynamicsError, InertiaError, ParametersError, StateError
 import numpy as np
 
@@ -89,7 +90,7 @@ def _as_real(x, name: str) -> np.ndarray:
     return arr if flags.c_contiguous and flags.writeable else np.array(arr)
 
 
-class RobotModel:
+class RobotModel(VelocityTerms):
     """
     Rigid-body model of a fixed-base kinematic tree, with RNEA-based dynamics.
 
@@ -99,6 +100,8 @@ class RobotModel:
     ``base_link`` frame; a tip wrench is the wrench the ``tip_link`` exerts on the environment,
     expressed in the ``tip_link`` frame and acting at its origin, and adds J_b(q)ᵀ F_tip to τ.
     """
+
+    _batch_lock = _BATCH_LOCK
 
     def __init__(self, *, robot_name: str, joint_names: Sequence[str], base_link: str,
                  tip_link: Optional[str], gravity: Sequence[float],
@@ -595,6 +598,7 @@ class RobotModel:
         moving = next(name for name, (body, _) in self._link_frames.items() if body >= 0)
         self.frame_transform(q, moving)
         self._poses(Q, moving)
+        self._warm_up_velocity()
 
     # ------------------------------------------------------------------ kinematics
     def _frame(self, link: str) -> Tuple[int, np.ndarray]:

@@ -27,6 +27,9 @@ print(json.dumps({{
     'tau_batch': model.inverse_dynamics(q, v, a).tolist(),
     'M': model.mass_matrix(q[1]).tolist(),
     'acc': model.forward_dynamics(q, v, a).tolist(),
+    'C': model.coriolis_matrix(q, v).tolist(),
+    'p_beta': np.stack(model.momentum_terms(q[2], v[2])).tolist(),
+    'J': model.tip_jacobian(q).tolist(),
 }}))
 """
 BLOCK_NUMBA = "sys.modules['numba'] = None  # import numba now raises ImportError"
@@ -48,7 +51,8 @@ def _compiled_answers() -> dict:
     w = rng.normal(size=6)
     return {'tau': model.inverse_dynamics(q[0], v[0], a[0], tip_wrench=w),
             'tau_batch': model.inverse_dynamics(q, v, a), 'M': model.mass_matrix(q[1]),
-            'acc': model.forward_dynamics(q, v, a)}
+            'acc': model.forward_dynamics(q, v, a), 'C': model.coriolis_matrix(q, v),
+            'p_beta': np.stack(model.momentum_terms(q[2], v[2])), 'J': model.tip_jacobian(q)}
 
 
 @pytest.mark.parametrize('prelude, disabled, env', [
