@@ -13,6 +13,7 @@ import time
 from typing import Callable, Sequence
 
 from invdyn_ros import ModelParameters, RobotModel
+from invdyn_ros.live.observer import MomentumObserver
 import numpy as np
 import pinocchio as pin
 
@@ -152,6 +153,20 @@ def main() -> int:
     anchor = per_call_us(lambda i: pin.computeFrameJacobian(pmodel, pdata, qp1[i & k], fid,
                                                             pin.LOCAL), CALLS, ROUNDS)
     line('tip_jacobian single', ours, 'us/call', 'pin.computeFrameJacobian', anchor)
+
+    # The observer's cost per joint state, against the torque the node computes for it anyway.
+    observer = MomentumObserver(model, 50.0)
+    clock = [0]
+
+    def observe_one(i: int) -> object:
+        clock[0] += 1_000_000   # 1 kHz stamps, always increasing
+        return observer.update(clock[0], q1[i & k], v1[i & k], a1[i & k])
+
+    observe_one(0)
+    ours = per_call_us(observe_one, CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: model.inverse_dynamics(q1[i & k], v1[i & k], a1[i & k]),
+                         CALLS, ROUNDS)
+    line('MomentumObserver.update', ours, 'us/call', 'our inverse_dynamics', anchor)
     return 0
 
 

@@ -181,3 +181,49 @@ def test_bad_input_is_named():
         model.tip_jacobian(q)
     with pytest.raises(StateError, match=r'tip_jacobian: q contains NaN'):
         RobotModel.from_urdf_string(urdf_text('arm7'), tip_link='tool0').tip_jacobian(bad)
+
+
+def test_observer_kernel_is_the_formula():
+    """observer_step/observer_run against the formula written here on the momentum terms."""
+    xml = urdf_text('ur6')
+    base = RobotModel.from_urdf_string(xml)
+    rng = np.random.default_rng(11)
+    joints = {name: {'armature': 0.2, 'friction': {'coulomb': 1.0, 'viscous': 0.5,
+                                                   'offset': 0.1, 'velocity_scale': 0.05}}
+              for name in base.joint_names}
+    model = base.with_parameters(ModelParameters.from_dict(
+        {'invdyn_model_parameters': 1, 'robot': base.robot_name, 'joints': joints}, 'test'))
+    N, n = 30, model.nq
+    q, v, tau = random_states(rng, xml, base.joint_names, N)
+    gain = rng.uniform(5.0, 50.0, n)
+    steps = rng.uniform(1e-4, 3e-3, N)
+    steps[[0, 10]] = 0.0     # (re)starts
+    steps[[5, 6]] = -1.0     # skipped samples
+    p, beta = model.momentum_terms(q, v)
+    u = tau - beta
+    ref = np.full((N, n), np.nan)
+    r, used = np.zeros(n), 0
+    memory = np.zeros((5, n))
+    for k in range(N):
+        if steps[k] < 0:
+            ref[k] = ref[k - 1]
+            continue
+        if steps[k] > 0:
+            d = (p[k] - p[used]) / steps[k] - 0.5 * (u[used] + u[k])
+            a = np.exp(-gain * steps[k])
+            r = a * r + (1 - a) * d
+            ref[k] = r
+        else:
+            r = np.zeros(n)
+        used = k
+        out = model.observer_step(q[k], v[k], tau[k], steps[k], gain, memory)
+        np.testing.assert_allclose(memory[:2], np.stack([p[k], u[k]]), rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(out, r, rtol=1e-11, atol=1e-11)
+    np.testing.assert_allclose(model.observer_run(q, v, tau, steps, gain), ref, rtol=1e-11,
+                               atol=1e-11)
+    bad = tau[0].copy()
+    bad[1] = np.nan
+    before = memory.copy()
+    with pytest.raises(StateError, match='observer: tau_measured contains NaN'):
+        model.observer_step(q[0], v[0], bad, 1e-3, gain, memory)
+    np.testing.assert_array_equal(memory[:3], before[:3])

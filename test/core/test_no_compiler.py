@@ -30,6 +30,8 @@ print(json.dumps({{
     'C': model.coriolis_matrix(q, v).tolist(),
     'p_beta': np.stack(model.momentum_terms(q[2], v[2])).tolist(),
     'J': model.tip_jacobian(q).tolist(),
+    'F': model.tip_wrench_from_torques(q, a, 0.02, 0.02).tolist(),
+    'r': model.observer_run(q, v, a, np.array([0, 1e-3, 2e-3, 1e-3]), np.full(7, 30.0)).tolist(),
 }}))
 """
 BLOCK_NUMBA = "sys.modules['numba'] = None  # import numba now raises ImportError"
@@ -52,7 +54,9 @@ def _compiled_answers() -> dict:
     return {'tau': model.inverse_dynamics(q[0], v[0], a[0], tip_wrench=w),
             'tau_batch': model.inverse_dynamics(q, v, a), 'M': model.mass_matrix(q[1]),
             'acc': model.forward_dynamics(q, v, a), 'C': model.coriolis_matrix(q, v),
-            'p_beta': np.stack(model.momentum_terms(q[2], v[2])), 'J': model.tip_jacobian(q)}
+            'p_beta': np.stack(model.momentum_terms(q[2], v[2])), 'J': model.tip_jacobian(q),
+            'F': model.tip_wrench_from_torques(q, a, 0.02, 0.02),
+            'r': model.observer_run(q, v, a, np.array([0, 1e-3, 2e-3, 1e-3]), np.full(7, 30.0))}
 
 
 @pytest.mark.parametrize('prelude, disabled, env', [

@@ -157,6 +157,7 @@ def test_rclpy_and_bag_libraries_only_where_the_readme_says():
 
 @pytest.mark.parametrize('module', ['invdyn_ros.errors', 'invdyn_ros.description.urdf',
                                     'invdyn_ros.live.settings', 'invdyn_ros.live.feedforward',
+                                    'invdyn_ros.live.observer',
                                     'invdyn_ros'])
 def test_light_modules_load_neither_numba_nor_rclpy(module):
     code = (f'import sys, {module}\n'

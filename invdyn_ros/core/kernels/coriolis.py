@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Compiled velocity-level kernels: the Coriolis matrix C(q, v), the momentum terms, J_b at the tip.
+Compiled velocity-level kernels: the Coriolis matrix C(q, v) and the body Jacobian J_b at the tip.
 
 Everything here is computed in the base frame {0} (Pinocchio's choice for the same algorithm):
 body k's pose T_0k, its joint screw S_k = [Ad_T0k] 𝒜_k, its twist V_k = V_parent + S_k θ̇_k,
@@ -16,10 +16,8 @@ With composites 𝒢ᶜ, Bᶜ of each subtree, C_ij = S_i · (𝒢ᶜ_j Ṡ_j + 
 ancestor of (or is) j, C_ij = (𝒢ᶜ_i S_i) · Ṡ_j + (Bᶜ_iᵀ S_i) · S_j when j is an ancestor of i,
 and 0 otherwise.
 
-The momentum observer needs only p = M v and Cᵀv, both O(n) with the subtree momenta
-hᶜ_j = Σ 𝒢⁰ V: p_j = S_j · hᶜ_j and (Cᵀv)_j = Ṡ_j · hᶜ_j (Bᵀ V = 0), and g(q) from the subtree
-masses and first moments. Body results project onto the actuated joints like τ: [src] += mul·x
-(mimic joints, C = Pᵀ C_body P). The packing is this module's own (:func:`pack`), read from
+Body results project onto the actuated joints like τ: [src] += mul·x (mimic joints,
+C = Pᵀ C_body P). The packing is this module's own (:func:`pack`), read from
 ``RobotModel.bodies``. Kernels answer a status (OK, BAD_INPUT, BAD_RESULT) and the model raises.
 """
 from invdyn_ros.core.kernels.dynamics import FASTMATH, njit, prange
@@ -294,106 +292,6 @@ def coriolis_many(cb, Q, Vel, Cs):
         for s in range(c * N // chunks, (c + 1) * N // chunks):
             _coriolis_body(cb, Q[s], Vel[s], Cs[s], Rw, pw, S, V, dS, Iw, cw, mw, Bt, fw, F)
     return OK if _finite(Cs) else BAD_RESULT
-
-
-@njit(cache=True)
-def _momentum_scratch(nb):
-    return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 6)), np.empty((nb, 6)),
-            np.empty((nb, 6)), np.empty((nb, 6)), np.empty((nb, 4)))
-
-
-@njit(cache=True, inline='always', fastmath=FASTMATH)
-def _world_momentum(cb, k, Rw, pw, V, hc, cc):
-    """
-    Write body k's momentum 𝒢⁰_k V_k (6,) into hc[k], and (h⁰, m) (first moment, mass) into cc[k].
-
-    Through the body frame (fewer flops than forming 𝒢⁰): V_b = [Ad_Tk0] V, ℋ_b = 𝒢_k V_b =
-    (I ω_b + h × v_b, m v_b − h × ω_b), then ℋ⁰ = [Ad_Tk0]ᵀ ℋ_b = (R n_b + p × R f_b, R f_b).
-    """
-    m = cb[k, MASS]
-    h0, h1, h2 = cb[k, H0], cb[k, H0 + 1], cb[k, H0 + 2]
-    w0, w1, w2 = V[k, 0], V[k, 1], V[k, 2]
-    pxw = _cross(pw[k, 0], pw[k, 1], pw[k, 2], w0, w1, w2)
-    d0, d1, d2 = V[k, 3] - pxw[0], V[k, 4] - pxw[1], V[k, 5] - pxw[2]
-    ob = (Rw[k, 0, 0] * w0 + Rw[k, 1, 0] * w1 + Rw[k, 2, 0] * w2,
-          Rw[k, 0, 1] * w0 + Rw[k, 1, 1] * w1 + Rw[k, 2, 1] * w2,
-          Rw[k, 0, 2] * w0 + Rw[k, 1, 2] * w1 + Rw[k, 2, 2] * w2)
-    vb = (Rw[k, 0, 0] * d0 + Rw[k, 1, 0] * d1 + Rw[k, 2, 0] * d2,
-          Rw[k, 0, 1] * d0 + Rw[k, 1, 1] * d1 + Rw[k, 2, 1] * d2,
-          Rw[k, 0, 2] * d0 + Rw[k, 1, 2] * d1 + Rw[k, 2, 2] * d2)
-    hv = _cross(h0, h1, h2, vb[0], vb[1], vb[2])
-    hw = _cross(h0, h1, h2, ob[0], ob[1], ob[2])
-    nb = (cb[k, I0] * ob[0] + cb[k, I0 + 1] * ob[1] + cb[k, I0 + 2] * ob[2] + hv[0],
-          cb[k, I0 + 3] * ob[0] + cb[k, I0 + 4] * ob[1] + cb[k, I0 + 5] * ob[2] + hv[1],
-          cb[k, I0 + 6] * ob[0] + cb[k, I0 + 7] * ob[1] + cb[k, I0 + 8] * ob[2] + hv[2])
-    fb = (m * vb[0] - hw[0], m * vb[1] - hw[1], m * vb[2] - hw[2])
-    for i in range(3):
-        f = Rw[k, i, 0] * fb[0] + Rw[k, i, 1] * fb[1] + Rw[k, i, 2] * fb[2]
-        hc[k, 3 + i] = f
-        hc[k, i] = Rw[k, i, 0] * nb[0] + Rw[k, i, 1] * nb[1] + Rw[k, i, 2] * nb[2]
-        cc[k, i] = Rw[k, i, 0] * h0 + Rw[k, i, 1] * h1 + Rw[k, i, 2] * h2 + m * pw[k, i]
-    pf = _cross(pw[k, 0], pw[k, 1], pw[k, 2], hc[k, 3], hc[k, 4], hc[k, 5])
-    for i in range(3):
-        hc[k, i] += pf[i]
-    cc[k, 3] = m
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def _momentum_body(cb, grav, q, v, p, beta, Rw, pw, S, V, dS, hc, cc):
-    """Write p = M v and β = g − Cᵀv (n,) for one state (no joint terms)."""
-    nb = cb.shape[0]
-    _poses(cb, q, Rw, pw)
-    _twists(cb, v, Rw, pw, S, V, dS)
-    for k in range(nb):
-        _world_momentum(cb, k, Rw, pw, V, hc, cc)
-    for k in range(nb - 1, -1, -1):
-        par = int(cb[k, PARENT])
-        if par >= 0:
-            for i in range(6):
-                hc[par, i] += hc[k, i]
-            for i in range(4):
-                cc[par, i] += cc[k, i]
-    p[:] = 0.0
-    beta[:] = 0.0
-    a0, a1, a2 = -grav[0], -grav[1], -grav[2]
-    for j in range(nb):
-        pj = 0.0
-        ctv = 0.0
-        for i in range(6):
-            pj += S[j, i] * hc[j, i]
-            ctv += dS[j, i] * hc[j, i]
-        # g_j = S_j · (h × a, m a) with a = −gravity: the wrench that holds the subtree up.
-        t = _cross(cc[j, 0], cc[j, 1], cc[j, 2], a0, a1, a2)
-        m = cc[j, 3]
-        gj = (S[j, 0] * t[0] + S[j, 1] * t[1] + S[j, 2] * t[2]
-              + m * (S[j, 3] * a0 + S[j, 4] * a1 + S[j, 5] * a2))
-        src, mul = int(cb[j, SRC]), cb[j, MUL]
-        p[src] += mul * pj
-        beta[src] += mul * (gj - ctv)
-
-
-@njit(cache=True)
-def momentum_one(cb, grav, q, v, p, beta):
-    """Write p = M v and β = g − Cᵀv for one state; answer a status."""
-    if not (_finite(q) and _finite(v)):
-        return BAD_INPUT
-    Rw, pw, S, V, dS, hc, cc = _momentum_scratch(cb.shape[0])
-    _momentum_body(cb, grav, q, v, p, beta, Rw, pw, S, V, dS, hc, cc)
-    return OK if _finite(p) and _finite(beta) else BAD_RESULT
-
-
-@njit(cache=True, parallel=True)
-def momentum_many(cb, grav, Q, Vel, P, Beta):
-    """Write p and β (N, n) for a batch of states; answer a status."""
-    if not (_finite(Q) and _finite(Vel)):
-        return BAD_INPUT
-    N = Q.shape[0]
-    chunks = min(N, CHUNKS)
-    for c in prange(chunks):
-        Rw, pw, S, V, dS, hc, cc = _momentum_scratch(cb.shape[0])
-        for s in range(c * N // chunks, (c + 1) * N // chunks):
-            _momentum_body(cb, grav, Q[s], Vel[s], P[s], Beta[s], Rw, pw, S, V, dS, hc, cc)
-    return OK if _finite(P) and _finite(Beta) else BAD_RESULT
 
 
 @njit(cache=True, fastmath=FASTMATH)

@@ -3,15 +3,17 @@
 Keep numba's on-disk cache of the kernels consistent across the kernel modules.
 
 numba keys a cached kernel on its own source file's time stamp only, but the kernels in ``crba``
-(and ``batch``) inline helpers and constants from ``dynamics``: after an edit of dynamics.py alone
-they would load stale machine code. A hash over all kernel sources, kept beside the cache, drops
+(and ``batch``) inline helpers and constants from ``dynamics``, ``momentum`` and ``wrench`` those
+of ``coriolis`` (and ``joint_terms``): after an edit of dynamics.py alone they would load stale
+machine code. A hash over all kernel sources, kept beside the cache, drops
 every cached kernel of these modules when any of them changed. A read-only install cannot have
 been edited in place, so there the check quietly does nothing.
 """
 import hashlib
 from pathlib import Path
 
-KERNEL_MODULES = ('dynamics', 'crba', 'batch')
+KERNEL_MODULES = ('dynamics', 'crba', 'batch', 'joint_terms', 'coriolis', 'momentum',
+                  'wrench')
 STAMP_NAME = 'invdyn_kernels.sha256'
 
 
