@@ -49,7 +49,7 @@ Gain = Union[float, Sequence[float], np.ndarray]
 def _per_joint(x: Any, n: int, what: str, positive: bool) -> np.ndarray:
     """Return a scalar or (n,) value as (n,) float64, checked finite and > 0 (or ≥ 0)."""
     try:
-        arr = np.asarray(x, dtype=float)
+        arr = np.array(x, dtype=float)   # a copy: the caller may change theirs later
     except (TypeError, ValueError) as err:
         raise StateError(f'{what} must be a number or {n} numbers ({err})') from None
     if arr.ndim == 0:
