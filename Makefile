@@ -10,9 +10,10 @@ export PYTHONUNBUFFERED := 1
 
 NUMPY1_VENV ?= .venv-numpy1
 NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
-	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py
+	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
+	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint clean
+.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint mutate clean
 
 venv: $(STAMP)
 
@@ -48,12 +49,23 @@ bench: $(STAMP)
 	$(PY) bench/bench_core.py
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_check.py
+	$(PY) bench/bench_fleet.py
+	$(PY) bench/bench_identify.py
 
 bags: $(STAMP)
 	$(PY) -m tools.make_bags
 
+# The ament linters (as tests), then mypy --strict on the rclpy-free layers (config: setup.cfg);
+# both run, and either failing fails the target.
+MYPY_PATHS := invdyn_ros/core invdyn_ros/description invdyn_ros/live invdyn_ros/errors.py
 lint: $(STAMP)
-	$(PY) -m pytest -q test/test_flake8.py test/test_pep257.py
+	$(PY) -m pytest -q -p no:cacheprovider test/lint/test_flake8.py test/lint/test_pep257.py; \
+	rc=$$?; $(PY) -m mypy --strict $(MYPY_PATHS) || rc=1; exit $$rc
+
+# Source mutations one at a time (tools/mutate.py, on a temporary copy of the tree) against
+# the core and description tests; fails unless every one is killed. Not part of `make test`.
+mutate: $(STAMP)
+	$(PY) -m tools.mutate
 
 clean:
-	rm -rf build install log .pytest_cache
+	rm -rf build install log .pytest_cache .mypy_cache

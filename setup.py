@@ -9,6 +9,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(include=['invdyn_ros', 'invdyn_ros.*']),
+    # PEP 561: the package ships its type hints, so it is installed unzipped with py.typed.
+    package_data={package_name: ['py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -17,7 +19,9 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    # invdyn_check --ray: the per-bag tasks on a Ray cluster (tested with Ray 2.60).
+    extras_require={'ray': ['ray>=2.9']},
+    zip_safe=False,
     maintainer='invdyn_ros maintainers',
     maintainer_email='maintainers@invdyn-ros.invalid',
     description='RNEA inverse dynamics for ROS 2: feed-forward torques, gravity compensation, '
@@ -30,6 +34,8 @@ setup(
             'invdyn_check = invdyn_ros.cli.check:main',
             'invdyn_play = invdyn_ros.cli.play:main',
             'invdyn_record = invdyn_ros.cli.record:main',
+            'invdyn_identify = invdyn_ros.cli.identify:main',
+            'invdyn_excite = invdyn_ros.cli.excite:main',
         ],
     },
 )

@@ -13,12 +13,13 @@ from invdyn_ros.core.kernels import coriolis as kern
 from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.kernels import momentum
 from invdyn_ros.core.kernels import wrench as wrench_kernels
+from invdyn_ros.core.kernels.layout import ARMATURE, N_TERMS
 from invdyn_ros.errors import DynamicsError, StateError
 import numpy as np
 
 _ND = np.ndarray
 _F64 = np.dtype(np.float64)
-_NO_JOINT_TERMS = np.zeros((0, joint_terms.N_TERMS))
+_NO_JOINT_TERMS = np.zeros((0, N_TERMS))
 _NO_JOINT_TERMS.setflags(write=False)  # like a model's own (frozen): one kernel specialisation
 
 
@@ -44,9 +45,7 @@ class VelocityTerms:
     _tip_body: int
     _T_tip_body: np.ndarray
     _tip_link: Optional[str]
-    bodies: Any
     _batch_lock: ContextManager[Any]  # the batch kernels run one at a time
-    nq: int
     _velocity_pack: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
 
     def _vpack(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -57,8 +56,8 @@ class VelocityTerms:
             T_body_tip[:3, :3] = T[:3, :3].T
             T_body_tip[:3, 3] = -T[:3, :3].T @ T[:3, 3]
             jt = _NO_JOINT_TERMS if self._jt is None else self._jt
-            self._velocity_pack = (kern.pack(self.bodies), np.array(self._gravity), T_body_tip,
-                                   jt)
+            bodies = getattr(self, 'bodies')  # RobotModel's property (not declared here)
+            self._velocity_pack = (kern.pack(bodies), np.array(self._gravity), T_body_tip, jt)
         return self._velocity_pack
 
     @staticmethod
@@ -69,7 +68,8 @@ class VelocityTerms:
             for key, x in inputs.items():
                 finite = np.isfinite(x)
                 if not finite.all():
-                    rows = np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2 else []
+                    rows = (np.flatnonzero(~finite.all(axis=-1)) if x.ndim == 2
+                            else np.zeros(0, dtype=np.intp))
                     bad.append(key + (f' (first at row {rows[0]})' if len(rows) else ''))
             raise StateError(f'{what}: {", ".join(bad)} contains NaN or inf')
         if status != kern.OK:
@@ -93,7 +93,7 @@ class VelocityTerms:
         """
         q, v = self._qv(q, v)
         cb = self._vpack()[0]
-        n = self.nq
+        n = self._shape[0]
         if q.ndim == 1:
             C = np.empty((n, n))
             status = kern.coriolis_one(cb, q, v, C)
@@ -126,8 +126,8 @@ class VelocityTerms:
         if status != kern.OK:
             self._status(status, 'momentum_terms', q=q, v=v)
         if self._jt is not None:
-            p += self._jt[:, joint_terms.ARMATURE] * v
-            beta += joint_terms.friction(self._jt, v.reshape(-1, self.nq)).reshape(v.shape)
+            p += self._jt[:, ARMATURE] * v
+            beta += joint_terms.friction(self._jt, v.reshape(-1, self._shape[0])).reshape(v.shape)
             if not (np.all(np.isfinite(p)) and np.all(np.isfinite(beta))):
                 self._status(kern.BAD_RESULT, 'momentum_terms')
         return p, beta
@@ -147,10 +147,10 @@ class VelocityTerms:
             q = self._state(q, 'q')
         cb, _, T_bt, _ = self._vpack()
         if q.ndim == 1:
-            J = np.empty((6, self.nq))
+            J = np.empty((6, self._shape[0]))
             status = kern.jacobian_one(cb, q, self._tip_body, T_bt, J)
         else:
-            J = np.empty((q.shape[0], 6, self.nq))
+            J = np.empty((q.shape[0], 6, self._shape[0]))
             with self._batch_lock:
                 status = kern.jacobian_many(cb, q, self._tip_body, T_bt, J)
         if status != kern.OK:
@@ -213,7 +213,8 @@ class VelocityTerms:
         status = momentum.observer_one(cb, grav, jt, q, v, tau, float(dt), gain, memory)
         if status != kern.OK:
             self._status(status, 'observer', q=q, v=v, tau_measured=tau)
-        return memory[2]
+        r: np.ndarray = memory[2]
+        return r
 
     def observer_run(self, q: Any, v: Any, tau: Any, steps: np.ndarray,
                      gain: np.ndarray) -> np.ndarray:

@@ -118,7 +118,7 @@ class MomentumObserver:
         if last is not None and stamp == last:
             return self.estimate
         restart = last is None or stamp < last or stamp - last > self._reset_ns
-        dt = 0.0 if restart else (stamp - last) * 1e-9
+        dt = 0.0 if last is None or restart else (stamp - last) * 1e-9
         r = self.model.observer_step(q, v, tau_measured, dt, self.gain, self._memory)
         if restart and last is not None:
             self.restarts += 1
@@ -149,11 +149,12 @@ def observe(model: RobotModel, stamps_ns: Any, q: Any, v: Any, tau: Any, gain: G
         raise StateError(f'q has {q_rows} rows but stamps_ns has {N}' if q_rows >= 0 else
                          f'q must be (N, {model.nq}) for a recording')
     # The streaming rules per sample: skip a repeated stamp (-1), restart (0), else step dt [s].
-    diff = np.diff(stamps.astype(np.int64))
+    diff = np.diff(stamps.astype(np.int64)).astype(np.float64)   # exact below 2⁵³ ns
     steps = np.zeros(N)
     steps[1:] = np.where(diff == 0, -1.0,
                          np.where((diff < 0) | (diff > limit), 0.0, diff * 1e-9))
-    return model.observer_run(q, v, tau, steps, K)
+    r: np.ndarray = model.observer_run(q, v, tau, steps, K)
+    return r
 
 
 # ---------------------------------------------------------------------- collisions
@@ -179,8 +180,9 @@ def exceeding(r: Any, thresholds: np.ndarray, active: Optional[np.ndarray] = Non
     already in collision stays so until |r_j| < release·threshold_j. NaN counts as no collision.
     """
     mag = np.abs(np.asarray(r, dtype=float))
-    limit = np.where(thresholds > 0.0, thresholds, np.inf)   # off: never exceeded (NaN neither)
-    above = mag > limit
+    thr = np.asarray(thresholds, dtype=float)
+    limit = np.where(thr > 0.0, thr, np.inf)   # off: never exceeded (NaN neither)
+    above: np.ndarray = mag > limit
     if active is not None:
         above |= active & (mag >= release * limit)
     return above
@@ -271,4 +273,5 @@ def external_wrench(model: RobotModel, q: Any, r: Any, damping: float = DAMPING,
     from r to F is at most 1/ε; directions the joints cannot feel (σ = 0) get 0. NaN rows of r
     (the observer starting) give NaN rows. Needs a model with a tip_link.
     """
-    return model.tip_wrench_from_torques(q, r, damping, singular_region)
+    F: np.ndarray = model.tip_wrench_from_torques(q, r, damping, singular_region)
+    return F

@@ -294,14 +294,28 @@ def test_check_inertia_errors(mass, inertia, words):
 
 
 def test_check_inertia_accepts_valid_and_rounded():
-    check_inertia(0.0, np.zeros((3, 3)))  # a massless link
-    check_inertia(1.0, GOOD)
-    check_inertia(1.0, GOOD + 1e-14 * np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]]))  # CAD export
-    check_inertia(1.0, np.diag([0.1, 0.1, -1e-13]))
-    check_inertia(1.0, np.diag([0.1, 0.1, -0.99e-4]))  # within 1e-3 of the largest moment
-    with pytest.raises(InertiaError, match='positive semi-definite'):
-        check_inertia(1.0, np.diag([0.1, 0.1, -1.01e-4]))
-    check_inertia(1.0, np.diag([0.1, -0.2, 0.25]), psd=False)  # the caller projects instead
+    """
+    Exact and rounded inertias pass; the same defects a little larger do not.
+
+    Symmetry is kept to 1e-9 of the largest entry, positive semi-definiteness to 1e-3 of the
+    largest principal moment (psd_tolerance); each accepted case has a twin just past its
+    tolerance that must fail, so the acceptance is not vacuous.
+    """
+    skew_once = np.array([[0, 1, 0], [0, 0, 0], [0, 0, 0]])
+    accepted = [(0.0, np.zeros((3, 3))),                  # a massless link
+                (1.0, GOOD),
+                (1.0, GOOD + 1e-14 * skew_once),          # CAD export: asymmetric by 1e-14
+                (1.0, np.diag([0.1, 0.1, -1e-13])),       # a flat body, rounded below zero
+                (1.0, np.diag([0.1, 0.1, -0.99e-4]))]     # within 1e-3 of the largest moment
+    for mass, inertia in accepted:
+        assert check_inertia(mass, inertia) is None
+    refused = [(GOOD + 1e-9 * skew_once, 'not symmetric'),
+               (np.diag([0.1, 0.1, -1.01e-4]), 'positive semi-definite')]
+    for inertia, words in refused:
+        with pytest.raises(InertiaError, match=words):
+            check_inertia(1.0, inertia)
+    # psd=False: the caller projects instead, but a negative mass is still refused.
+    assert check_inertia(1.0, np.diag([0.1, -0.2, 0.25]), psd=False) is None
     with pytest.raises(InertiaError, match='negative'):
         check_inertia(-1.0, np.diag([0.1, -0.2, 0.25]), psd=False)
 

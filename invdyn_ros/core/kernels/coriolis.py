@@ -20,8 +20,14 @@ Body results project onto the actuated joints like τ: [src] += mul·x (mimic jo
 C = Pᵀ C_body P). The packing is this module's own (:func:`pack`), read from
 ``RobotModel.bodies``. Kernels answer a status (OK, BAD_INPUT, BAD_RESULT) and the model raises.
 """
-from invdyn_ros.core.kernels.dynamics import FASTMATH, njit, prange
+from typing import Any, Tuple
+
+from invdyn_ros.core.kernels.dynamics import FASTMATH
+from invdyn_ros.core.kernels.jit import FloatArray, njit, prange
 import numpy as np
+
+Vec3 = Tuple[float, float, float]
+Vec6 = Tuple[float, float, float, float, float, float]
 
 # Columns of the packed per-body array.
 PARENT, JTYPE, SRC, MUL, OFF = 0, 1, 2, 3, 4
@@ -32,7 +38,7 @@ OK, BAD_INPUT, BAD_RESULT = 0, 1, 2
 CHUNKS = 64
 
 
-def pack(bodies) -> np.ndarray:
+def pack(bodies: Any) -> FloatArray:
     """Return the (nb, 39) float array of the kernels from a model's BodyArrays."""
     nb = len(bodies.parent)
     cb = np.zeros((nb, N_COL))
@@ -54,7 +60,7 @@ def pack(bodies) -> np.ndarray:
 
 
 @njit(cache=True, inline='always')
-def _finite(x):
+def _finite(x: FloatArray) -> bool:
     for i in range(x.size):
         if not np.isfinite(x.flat[i]):
             return False
@@ -62,7 +68,7 @@ def _finite(x):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _poses(cb, q, Rw, pw):
+def _poses(cb: FloatArray, q: FloatArray, Rw: FloatArray, pw: FloatArray) -> None:
     """Fill Rw[k], pw[k] with T_0k, each body's pose in the base frame."""
     Rl = np.empty((3, 3))
     pl = np.empty(3)
@@ -99,12 +105,13 @@ def _poses(cb, q, Rw, pw):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _cross(a0, a1, a2, b0, b1, b2):
+def _cross(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> Vec3:
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _twists(cb, v, Rw, pw, S, V, dS):
+def _twists(cb: FloatArray, v: FloatArray, Rw: FloatArray, pw: FloatArray, S: FloatArray,
+            V: FloatArray, dS: FloatArray) -> None:
     """Fill the world screws S, twists V and column rates Ṡ = [ad_V] S of every body."""
     for k in range(cb.shape[0]):
         for i in range(3):
@@ -128,7 +135,8 @@ def _twists(cb, v, Rw, pw, S, V, dS):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _world_inertia(cb, k, Rw, pw, Iw, cw, mw):
+def _world_inertia(cb: FloatArray, k: int, Rw: FloatArray, pw: FloatArray, Iw: FloatArray,
+                   cw: FloatArray, mw: FloatArray) -> None:
     """
     Write 𝒢⁰_k = [[I⁰, [c]], [[c]ᵀ, m I₃]] as I⁰ (3, 3), c (3,) and m about the base origin.
 
@@ -158,7 +166,8 @@ def _world_inertia(cb, k, Rw, pw, Iw, cw, mw):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _b_block(V, k, Iw, cw, mw, Bt, fw):
+def _b_block(V: FloatArray, k: int, Iw: FloatArray, cw: FloatArray, mw: FloatArray, Bt: FloatArray,
+             fw: FloatArray) -> None:
     """
     Write body k's B = ½(V×* 𝒢⁰ − 𝒢⁰ [ad_V] + (𝒢⁰V)×̄*) in its two non-zero blocks.
 
@@ -200,14 +209,15 @@ def _b_block(V, k, Iw, cw, mw, Bt, fw):
 
 
 @njit(cache=True)
-def _scratch(nb):
+def _scratch(nb: int) -> Tuple[FloatArray, ...]:
     return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 6)), np.empty((nb, 6)),
             np.empty((nb, 6)), np.empty((nb, 9)), np.empty((nb, 3)), np.empty(nb),
             np.empty((nb, 9)), np.empty((nb, 3)), np.empty((nb, 6)))
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _inertia_times(Iw, cw, mw, k, x0, x1, x2, x3, x4, x5):
+def _inertia_times(Iw: FloatArray, cw: FloatArray, mw: FloatArray, k: int, x0: float, x1: float,
+                   x2: float, x3: float, x4: float, x5: float) -> Vec6:
     """Return 𝒢ᶜ_k x = (I x_ω + c × x_v, m x_v − c × x_ω) for a twist x."""
     a = _cross(cw[k, 0], cw[k, 1], cw[k, 2], x3, x4, x5)
     b = _cross(cw[k, 0], cw[k, 1], cw[k, 2], x0, x1, x2)
@@ -219,7 +229,10 @@ def _inertia_times(Iw, cw, mw, k, x0, x1, x2, x3, x4, x5):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _coriolis_body(cb, q, v, C, Rw, pw, S, V, dS, Iw, cw, mw, Bt, fw, F):
+def _coriolis_body(cb: FloatArray, q: FloatArray, v: FloatArray, C: FloatArray, Rw: FloatArray,
+                   pw: FloatArray, S: FloatArray, V: FloatArray, dS: FloatArray, Iw: FloatArray,
+                   cw: FloatArray, mw: FloatArray, Bt: FloatArray, fw: FloatArray,
+                   F: FloatArray) -> None:
     """Write C(q, v) (n, n) for one state; the rest are scratch arrays."""
     nb = cb.shape[0]
     _poses(cb, q, Rw, pw)
@@ -271,7 +284,7 @@ def _coriolis_body(cb, q, v, C, Rw, pw, S, V, dS, Iw, cw, mw, Bt, fw, F):
 
 
 @njit(cache=True)
-def coriolis_one(cb, q, v, C):
+def coriolis_one(cb: FloatArray, q: FloatArray, v: FloatArray, C: FloatArray) -> int:
     """Write C(q, v) (n, n) for one state into C; answer OK, BAD_INPUT or BAD_RESULT."""
     if not (_finite(q) and _finite(v)):
         return BAD_INPUT
@@ -281,7 +294,7 @@ def coriolis_one(cb, q, v, C):
 
 
 @njit(cache=True, parallel=True)
-def coriolis_many(cb, Q, Vel, Cs):
+def coriolis_many(cb: FloatArray, Q: FloatArray, Vel: FloatArray, Cs: FloatArray) -> int:
     """Write C (N, n, n) for a batch of states (N, n) into Cs; answer a status."""
     if not (_finite(Q) and _finite(Vel)):
         return BAD_INPUT
@@ -295,7 +308,8 @@ def coriolis_many(cb, Q, Vel, Cs):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _jacobian_body(cb, q, tip, T_bt, J, Rw, pw):
+def _jacobian_body(cb: FloatArray, q: FloatArray, tip: int, T_bt: FloatArray, J: FloatArray,
+                   Rw: FloatArray, pw: FloatArray) -> None:
     """Write the body Jacobian J_b (6, n) of the frame T_body_tip on body ``tip``."""
     J[:, :] = 0.0
     if tip < 0:
@@ -329,7 +343,7 @@ def _jacobian_body(cb, q, tip, T_bt, J, Rw, pw):
 
 
 @njit(cache=True)
-def jacobian_one(cb, q, tip, T_bt, J):
+def jacobian_one(cb: FloatArray, q: FloatArray, tip: int, T_bt: FloatArray, J: FloatArray) -> int:
     """Write J_b (6, n) at one state into J; answer a status."""
     if not _finite(q):
         return BAD_INPUT
@@ -339,7 +353,8 @@ def jacobian_one(cb, q, tip, T_bt, J):
 
 
 @njit(cache=True, parallel=True)
-def jacobian_many(cb, Q, tip, T_bt, Js):
+def jacobian_many(cb: FloatArray, Q: FloatArray, tip: int, T_bt: FloatArray,
+                  Js: FloatArray) -> int:
     """Write J_b (N, 6, n) for a batch of states into Js; answer a status."""
     if not _finite(Q):
         return BAD_INPUT

@@ -12,22 +12,28 @@ torque is d = (p₁ − p₀)/Δt − ½(u₀ + u₁) (trapezoid rule) and r₁ 
 the exact first-order step for d held over Δt. One compiled function serves the streaming and the
 recording paths, so both give the same numbers.
 """
+from typing import Tuple
+
 from invdyn_ros.core.kernels.coriolis import (
-    _cross, _finite, _poses, _twists, BAD_INPUT, BAD_RESULT, CHUNKS, FASTMATH, H0, I0, MASS, MUL,
-    njit, OK, PARENT, prange, SRC,
+    _cross, _finite, _poses, _twists, BAD_INPUT, BAD_RESULT, CHUNKS, H0, I0, MASS, MUL, OK, PARENT,
+    SRC,
 )
-from invdyn_ros.core.kernels.joint_terms import _friction, ARMATURE
+from invdyn_ros.core.kernels.dynamics import FASTMATH
+from invdyn_ros.core.kernels.jit import FloatArray, njit, prange
+from invdyn_ros.core.kernels.joint_terms import _friction
+from invdyn_ros.core.kernels.layout import ARMATURE
 import numpy as np
 
 
 @njit(cache=True)
-def _momentum_scratch(nb):
+def _momentum_scratch(nb: int) -> Tuple[FloatArray, ...]:
     return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 6)), np.empty((nb, 6)),
             np.empty((nb, 6)), np.empty((nb, 6)), np.empty((nb, 4)))
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _world_momentum(cb, k, Rw, pw, V, hc, cc):
+def _world_momentum(cb: FloatArray, k: int, Rw: FloatArray, pw: FloatArray, V: FloatArray,
+                    hc: FloatArray, cc: FloatArray) -> None:
     """
     Write body k's momentum 𝒢⁰_k V_k (6,) into hc[k], and (h⁰, m) (first moment, mass) into cc[k].
 
@@ -63,7 +69,9 @@ def _world_momentum(cb, k, Rw, pw, V, hc, cc):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _momentum_body(cb, grav, q, v, p, beta, Rw, pw, S, V, dS, hc, cc):
+def _momentum_body(cb: FloatArray, grav: FloatArray, q: FloatArray, v: FloatArray, p: FloatArray,
+                   beta: FloatArray, Rw: FloatArray, pw: FloatArray, S: FloatArray, V: FloatArray,
+                   dS: FloatArray, hc: FloatArray, cc: FloatArray) -> None:
     """Write p = M v and β = g − Cᵀv (n,) for one state (no joint terms)."""
     nb = cb.shape[0]
     _poses(cb, q, Rw, pw)
@@ -97,7 +105,8 @@ def _momentum_body(cb, grav, q, v, p, beta, Rw, pw, S, V, dS, hc, cc):
 
 
 @njit(cache=True)
-def momentum_one(cb, grav, q, v, p, beta):
+def momentum_one(cb: FloatArray, grav: FloatArray, q: FloatArray, v: FloatArray, p: FloatArray,
+                 beta: FloatArray) -> int:
     """Write p = M v and β = g − Cᵀv for one state; answer a status."""
     if not (_finite(q) and _finite(v)):
         return BAD_INPUT
@@ -107,7 +116,8 @@ def momentum_one(cb, grav, q, v, p, beta):
 
 
 @njit(cache=True, parallel=True)
-def momentum_many(cb, grav, Q, Vel, P, Beta):
+def momentum_many(cb: FloatArray, grav: FloatArray, Q: FloatArray, Vel: FloatArray, P: FloatArray,
+                  Beta: FloatArray) -> int:
     """Write p and β (N, n) for a batch of states; answer a status."""
     if not (_finite(Q) and _finite(Vel)):
         return BAD_INPUT
@@ -121,7 +131,9 @@ def momentum_many(cb, grav, Q, Vel, P, Beta):
 
 
 @njit(cache=True, inline='always', fastmath=FASTMATH)
-def _sample(cb, grav, jt, q, v, tau, p, u, Rw, pw, S, V, dS, hc, cc):
+def _sample(cb: FloatArray, grav: FloatArray, jt: FloatArray, q: FloatArray, v: FloatArray,
+            tau: FloatArray, p: FloatArray, u: FloatArray, Rw: FloatArray, pw: FloatArray,
+            S: FloatArray, V: FloatArray, dS: FloatArray, hc: FloatArray, cc: FloatArray) -> None:
     """Write p = M v (+ armature·v) and u = τ − β (β = g − Cᵀv + τ_f) for one sample."""
     _momentum_body(cb, grav, q, v, p, u, Rw, pw, S, V, dS, hc, cc)
     if jt.shape[0]:
@@ -133,7 +145,8 @@ def _sample(cb, grav, jt, q, v, tau, p, u, Rw, pw, S, V, dS, hc, cc):
 
 
 @njit(cache=True, inline='always')
-def _advance(gain, dt, p0, u0, p1, u1, r):
+def _advance(gain: FloatArray, dt: float, p0: FloatArray, u0: FloatArray, p1: FloatArray,
+             u1: FloatArray, r: FloatArray) -> None:
     """Set r ← e^{−KΔt} r + (1 − e^{−KΔt}) d, d = (p₁ − p₀)/Δt − ½(u₀ + u₁), in place."""
     for j in range(r.shape[0]):
         d = (p1[j] - p0[j]) / dt - 0.5 * (u0[j] + u1[j])
@@ -142,7 +155,8 @@ def _advance(gain, dt, p0, u0, p1, u1, r):
 
 
 @njit(cache=True)
-def observer_one(cb, grav, jt, q, v, tau, dt, gain, mem):
+def observer_one(cb: FloatArray, grav: FloatArray, jt: FloatArray, q: FloatArray, v: FloatArray,
+                 tau: FloatArray, dt: float, gain: FloatArray, mem: FloatArray) -> int:
     """
     Advance the observer by one sample: dt [s] > 0 steps r, dt ≤ 0 sets r = 0 (initialise).
 
@@ -164,7 +178,8 @@ def observer_one(cb, grav, jt, q, v, tau, dt, gain, mem):
 
 
 @njit(cache=True, parallel=True)
-def observer_many(cb, grav, jt, Q, Vel, Tau, steps, gain, R):
+def observer_many(cb: FloatArray, grav: FloatArray, jt: FloatArray, Q: FloatArray, Vel: FloatArray,
+                  Tau: FloatArray, steps: FloatArray, gain: FloatArray, R: FloatArray) -> int:
     """
     Run the observer over N samples into R (N, n); answer a status.
 

@@ -8,16 +8,15 @@ reach through SciPy): F = Σ u_i (u_iᵀ J_b τ) / (σ_i² + λ_i²), with the d
 singular value ε, λ_i² = λ² (1 − σ_i²/ε²) for σ_i < ε, else 0 (variable damping: Nakamura &
 Hanafusa 1986; Chiaverini 1997). A direction the joints cannot feel (σ_i = 0) gets 0.
 """
-from invdyn_ros.core.kernels.coriolis import (
-    _finite, _jacobian_body, BAD_INPUT, BAD_RESULT, njit, OK,
-)
+from invdyn_ros.core.kernels.coriolis import _finite, _jacobian_body, BAD_INPUT, BAD_RESULT, OK
+from invdyn_ros.core.kernels.jit import FloatArray, njit
 import numpy as np
 
 SWEEPS = 60
 
 
 @njit(cache=True)
-def _sym_eig(A, U):
+def _sym_eig(A: FloatArray, U: FloatArray) -> None:
     """Diagonalise the symmetric A (m, m) in place by Jacobi rotations; U gets the eigenvectors."""
     m = A.shape[0]
     U[:, :] = 0.0
@@ -56,7 +55,8 @@ def _sym_eig(A, U):
 
 
 @njit(cache=True)
-def _dls(J, tau, damping, region, F, A, U):
+def _dls(J: FloatArray, tau: FloatArray, damping: float, region: float, F: FloatArray,
+         A: FloatArray, U: FloatArray) -> None:
     """Write into F (6,) the damped least-squares wrench for J (6, n) and τ (n,)."""
     n = J.shape[1]
     for i in range(6):
@@ -88,7 +88,8 @@ def _dls(J, tau, damping, region, F, A, U):
 
 
 @njit(cache=True)
-def wrench_one(cb, q, tip, T_bt, tau, damping, region, F):
+def wrench_one(cb: FloatArray, q: FloatArray, tip: int, T_bt: FloatArray, tau: FloatArray,
+               damping: float, region: float, F: FloatArray) -> int:
     """Write the tip wrench F (6,) explaining τ (n,) at q (n,); answer a status."""
     if not (_finite(q) and _finite(tau)):
         return BAD_INPUT
@@ -100,7 +101,8 @@ def wrench_one(cb, q, tip, T_bt, tau, damping, region, F):
 
 
 @njit(cache=True)
-def wrench_many(cb, Q, tip, T_bt, Tau, damping, region, Fs):
+def wrench_many(cb: FloatArray, Q: FloatArray, tip: int, T_bt: FloatArray, Tau: FloatArray,
+                damping: float, region: float, Fs: FloatArray) -> int:
     """Write F (N, 6) for a batch; rows whose τ is not finite (an observer starting) get NaN."""
     if not _finite(Q):
         return BAD_INPUT
