@@ -102,9 +102,14 @@ def test_console_script_with_params_files_and_clean_shutdown(ros_context, tmp_pa
     peer = Peer(ros_context, ns)
     try:
         answer = peer.first_answer(proc)
+        maps = Path(f'/proc/{proc.pid}/maps').read_text()
     finally:
         peer.close()
         rc, out, err = stop(proc, sig)
+    # The URDF was parsed in a child process: the node never loaded the URDF reader (yourdfpy
+    # pulls in lxml and trimesh, whose extension modules would be mapped here).
+    for library in ('lxml', 'trimesh', 'shapely'):
+        assert f'/{library}' not in maps, library
     model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), atol=1e-12)
     assert list(answer.name) == NAMES
@@ -253,3 +258,35 @@ def test_colcon_build_installs_executables_config_launch(tmp_path):
                           '--params-file', str(bad)], env=env, capture_output=True, text=True,
                          timeout=START_TIMEOUT)
     assert run.returncode == 1 and 'link33' in run.stderr, run.stderr
+
+
+def test_unknown_executor_exits_2(tmp_path):
+    env = ros_env(INVDYN_EXECUTOR='threads')
+    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '--params-file',
+                          str(params_file(tmp_path / 'p.yaml', robot_description=ARM))],
+                         env=env, capture_output=True, text=True, timeout=START_TIMEOUT)
+    assert run.returncode == 2, run.stderr
+    assert "INVDYN_EXECUTOR='threads'" in run.stderr and 'events' in run.stderr, run.stderr
+
+
+def test_sigterm_during_a_reload_exits_cleanly(ros_context, tmp_path):
+    # The reload's child is stopped: the node neither waits for it nor logs its end as a fault.
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    ns = f'/proc{os.getpid()}_reload'
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM))
+    peer = Peer(ros_context, ns)
+    try:
+        peer.first_answer(proc)
+        client = AsyncParameterClient(peer.node, 'inverse_dynamics')
+        assert client.wait_for_services(timeout_sec=START_TIMEOUT)
+        client.set_parameters([Parameter('robot_description', value=ARM.replace(
+            '<mass value="0.73"/>', f'<mass value="{0.5 + os.getpid() % 1000 / 1e4}"/>'))])
+        time.sleep(0.3)  # not a timing assertion: lets the set reach the node
+        rc, out, err = stop(proc, signal.SIGTERM)
+    finally:
+        peer.close()
+        if proc.poll() is None:
+            stop(proc, signal.SIGINT)
+    assert rc == 0, err
+    assert 'Traceback' not in err and 'model builder process exited' not in err, err
