@@ -13,6 +13,7 @@ import time
 from typing import Callable, Sequence
 
 from invdyn_ros import ModelParameters, RobotModel
+from invdyn_ros.live.observer import MomentumObserver
 import numpy as np
 import pinocchio as pin
 
@@ -125,6 +126,47 @@ def main() -> int:
     ours = per_call_us(lambda i: model.mass_matrix(q1[i & k]), CALLS, ROUNDS)
     anchor = per_call_us(lambda i: pin.crba(pmodel, pdata, qp1[i & k]), CALLS, ROUNDS)
     line('mass_matrix single', ours, 'us/call', 'pin.crba', anchor)
+
+    model.coriolis_matrix(q1[0], v1[0])
+    ours = per_call_us(lambda i: model.coriolis_matrix(q1[i & k], v1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: pin.computeCoriolisMatrix(pmodel, pdata, qp1[i & k],
+                                                             vp1[i & k]), CALLS, ROUNDS)
+    line('coriolis_matrix single', ours, 'us/call', 'pin.computeCoriolisMatrix', anchor)
+
+    # The observer's terms p = M v and g − Cᵀv; Pinocchio has no call for Cᵀv, so the anchor is
+    # the three calls that give them (crba, computeCoriolisMatrix, computeGeneralizedGravity).
+    def pin_momentum(i: int) -> object:
+        qp, vp = qp1[i & k], vp1[i & k]
+        M = pin.crba(pmodel, pdata, qp)
+        C = pin.computeCoriolisMatrix(pmodel, pdata, qp, vp)
+        return M @ vp, pin.computeGeneralizedGravity(pmodel, pdata, qp) - C.T @ vp
+
+    model.momentum_terms(q1[0], v1[0])
+    ours = per_call_us(lambda i: model.momentum_terms(q1[i & k], v1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(pin_momentum, CALLS, ROUNDS)
+    line('momentum_terms single', ours, 'us/call', 'pin crba+C+g', anchor)
+
+    tipped = RobotModel.from_urdf_string(xml, tip_link='tool0')
+    tipped.tip_jacobian(q1[0])
+    fid = pmodel.getFrameId('tool0', pin.BODY)
+    ours = per_call_us(lambda i: tipped.tip_jacobian(q1[i & k]), CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: pin.computeFrameJacobian(pmodel, pdata, qp1[i & k], fid,
+                                                            pin.LOCAL), CALLS, ROUNDS)
+    line('tip_jacobian single', ours, 'us/call', 'pin.computeFrameJacobian', anchor)
+
+    # The observer's cost per joint state, against the torque the node computes for it anyway.
+    observer = MomentumObserver(model, 50.0)
+    clock = [0]
+
+    def observe_one(i: int) -> object:
+        clock[0] += 1_000_000   # 1 kHz stamps, always increasing
+        return observer.update(clock[0], q1[i & k], v1[i & k], a1[i & k])
+
+    observe_one(0)
+    ours = per_call_us(observe_one, CALLS, ROUNDS)
+    anchor = per_call_us(lambda i: model.inverse_dynamics(q1[i & k], v1[i & k], a1[i & k]),
+                         CALLS, ROUNDS)
+    line('MomentumObserver.update', ours, 'us/call', 'our inverse_dynamics', anchor)
     return 0
 
 
