@@ -111,6 +111,8 @@ def test_the_tip_wrench_of_a_steady_contact(arm):
     np.testing.assert_allclose(external_wrench(arm, run.q[k], r[k]), rise * CONTACT, atol=0.05)
 
 
+@pytest.mark.skipif(int(__import__('pinocchio').__version__.split('.')[0]) < 3,
+                    reason="Pinocchio 2's aba ignores model.armature (3.0 added it)")
 def test_pinocchio_simulation_with_friction_and_armature():
     """ur6 simulated by pin.aba (model.armature; friction by its formula) against our observer."""
     xml = urdf_text('ur6')
