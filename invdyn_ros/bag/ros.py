@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import importlib
 import signal
+import sys
 import threading
-from typing import Optional
+from typing import Any, Callable, Optional, Tuple
 
 from invdyn_ros.errors import BagError
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -85,3 +86,23 @@ class StopFlag:
     def wait(self, seconds: float) -> bool:
         """Sleep up to `seconds` [s]; return True if stopped meanwhile."""
         return self.event.wait(max(0.0, seconds))
+
+
+def run_with_rclpy(prog: str, work: Callable[[StopFlag], Any]) -> Tuple[int, Any]:
+    """
+    Run ``work(stop)`` between rclpy.init (no rclpy signal handlers) and rclpy.try_shutdown.
+
+    Answer (0, its result), or (2, None) after printing ``prog: reason`` for a BagError: the
+    exit status and result of the player's and the recorder's main.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        return 0, work(StopFlag())
+    except BagError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
+        return 2, None
+    finally:
+        rclpy.try_shutdown()

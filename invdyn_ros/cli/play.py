@@ -7,7 +7,6 @@ import sys
 from typing import Optional, Sequence
 
 from invdyn_ros.bag.play import DEFAULT_WAIT, play
-from invdyn_ros.errors import BagError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,20 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status (0 when done, 2 for a bad bag)."""
     args = build_parser().parse_args(argv)
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-    from invdyn_ros.bag.ros import StopFlag
-
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    stop = StopFlag()
-    try:
-        play(args, stop)
-    except BagError as err:
-        print(f'invdyn_play: {err}', file=sys.stderr)
-        return 2
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    from invdyn_ros.bag.ros import run_with_rclpy
+    status, _ = run_with_rclpy('invdyn_play', lambda stop: play(args, stop))
+    return status
 
 
 if __name__ == '__main__':

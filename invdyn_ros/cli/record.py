@@ -7,7 +7,6 @@ import sys
 from typing import Optional, Sequence
 
 from invdyn_ros.bag.record import record
-from invdyn_ros.errors import BagError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,19 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status (0 recorded, 2 bad arguments)."""
     args = build_parser().parse_args(argv)
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-    from invdyn_ros.bag.ros import StopFlag
-
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    stop = StopFlag()
-    try:
-        recorder = record(args, stop)
-    except BagError as err:
-        print(f'invdyn_record: {err}', file=sys.stderr)
-        return 2
-    finally:
-        rclpy.try_shutdown()
+    from invdyn_ros.bag.ros import run_with_rclpy
+    status, recorder = run_with_rclpy('invdyn_record', lambda stop: record(args, stop))
+    if status:
+        return status
     if not args.quiet:
         print(f'[invdyn_record] {args.output}: {recorder.summary()}', file=sys.stderr)
     return 0
