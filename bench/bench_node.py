@@ -59,6 +59,9 @@ def heavier(k: int) -> str:
 
 NAMES = [f'joint{i}' for i in range(1, 8)]
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+ANSWER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+"""This process's own subscriptions to the answers: deep, so that a pause of the measuring side
+is never counted as a state the node dropped."""
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 
 
@@ -133,7 +136,7 @@ class Target:
         self.first_answer = threading.Event()
         self.lock = threading.Lock()
         driver.create_subscription(JointState, f'{namespace}/feedforward_torques',
-                                   self._on_answer, QOS, raw=True)
+                                   self._on_answer, ANSWER_QOS, raw=True)
         self.t_start = time.perf_counter()
         # A file, not a pipe: nobody reads a pipe while the target runs.
         self.log = tempfile.TemporaryFile(mode='w+')

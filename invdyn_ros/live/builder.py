@@ -71,14 +71,9 @@ class _Cached:
 class _Build:
     """One child process building one model; :meth:`result` waits for it (and caches it)."""
 
-    def __init__(self, xml: Any, kwargs: Dict[str, Any], nice: int, name: str) -> None:
-        env = dict(os.environ)
-        env['PYTHONPATH'] = os.pathsep.join(
-            [_PACKAGE_ROOT] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-        # A session of its own: Ctrl-C in the node's terminal stops the node, which ends this.
-        self.proc = subprocess.Popen(
-            [sys.executable, '-m', 'invdyn_ros.live.builder'], stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+    def __init__(self, xml: Any, kwargs: Dict[str, Any], nice: int, name: str,
+                 proc: Optional[subprocess.Popen[bytes]] = None) -> None:
+        self.proc = proc if proc is not None else _spawn()
         self.request = pickle.dumps((xml, kwargs, nice))
         self.name = name
         self._done: Optional[_Answer] = None
@@ -113,6 +108,59 @@ class _Build:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
+
+
+def _spawn(*options: str) -> subprocess.Popen[bytes]:
+    """Start ``python -m invdyn_ros.live.builder`` with this package first on its path."""
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [_PACKAGE_ROOT] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    # A session of its own: Ctrl-C in the node's terminal stops the node, which ends this.
+    return subprocess.Popen(
+        [sys.executable, '-m', 'invdyn_ros.live.builder', *options], stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+
+
+_spare: Optional[subprocess.Popen[bytes]] = None
+"""A child that loads the URDF reader before it is given a URDF (see :func:`start_spare`)."""
+_spare_lock = threading.Lock()
+
+
+def start_spare() -> None:
+    """
+    Start a child that loads the URDF reader now and waits for the first build's request.
+
+    invdyn_node's entry point calls this before it imports rclpy and the kernels: the reader's
+    imports (~1 s, mostly trimesh and scipy) then run beside the node's own, and the first
+    build, whose URDF the node knows only once its parameters are read, finds them done. The
+    first :class:`ModelBuilder` build that needs a child takes it; a first model found in the
+    disk cache stops it at once, and so does :func:`drop_spare`. Without a call, nothing changes.
+    """
+    global _spare
+    with _spare_lock:
+        if _spare is None:
+            try:
+                _spare = _spawn('--preload')
+            except OSError:
+                _spare = None
+
+
+def _take_spare() -> Optional[subprocess.Popen[bytes]]:
+    global _spare
+    with _spare_lock:
+        proc, _spare = _spare, None
+    if proc is not None and proc.poll() is not None:  # it died: a new child is started
+        proc.communicate()
+        return None
+    return proc
+
+
+def drop_spare() -> None:
+    """Stop the spare child if nothing has taken it."""
+    proc = _take_spare()
+    if proc is not None:
+        proc.kill()
+        proc.communicate()
 
 
 _Job = Union[_Cached, _Build]
@@ -172,6 +220,7 @@ class ModelBuilder:
 
     def close(self) -> None:
         """Stop every child still building (a waiting call then raises RuntimeError)."""
+        drop_spare()
         with self._lock:
             pending, self._pending = self._pending, None
             running = list(self._running)
@@ -184,18 +233,25 @@ class ModelBuilder:
         name = model_cache.key(xml, kwargs)
         cached = model_cache.load(name)
         if cached is not None:
+            drop_spare()  # the model a spare was started for was cached
             return _Cached(*cached)
         try:
-            return _Build(xml, kwargs, nice, name)
+            return _Build(xml, kwargs, nice, name, _take_spare())
         except OSError:
             self.in_process = True
             return None
 
 
-def _child() -> int:
-    """Read (xml, kwargs, niceness) from stdin, write the pickled answer to stdout."""
+def _child(argv: List[str]) -> int:
+    """
+    Read (xml, kwargs, niceness) from stdin, write the pickled answer to stdout.
+
+    ``--preload`` (a spare): load the URDF reader first, then wait for the request.
+    """
     out = os.fdopen(os.dup(1), 'wb')
     os.dup2(2, 1)  # anything a library prints goes to stderr, not into the answer
+    if '--preload' in argv:
+        import invdyn_ros.description.urdf  # noqa: F401
     xml, kwargs, nice = pickle.loads(sys.stdin.buffer.read())
     if nice:
         os.nice(nice)  # before the imports, the build's costliest part
@@ -219,4 +275,4 @@ def _child() -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(_child())
+    sys.exit(_child(sys.argv[1:]))

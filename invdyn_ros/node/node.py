@@ -45,6 +45,10 @@ WARN_PERIOD = 1.0
 """Seconds between two warnings about the same kind of refused message."""
 DIAGNOSTICS_PERIOD = 1.0
 """Seconds between two /diagnostics messages."""
+STREAM_DEPTH = 100
+"""History depth of joint_states in and of the answers out (the other topics keep 10): a pause of
+the process (the scheduler, a reload's child on the same core) up to 50 ms at 2 kHz loses no
+state. Every answer carries its input's stamp, so a controller can tell a late one."""
 SWITCH_INTERVAL = 0.0005
 """The process's GIL switch interval [s] (sys.setswitchinterval), set by main()."""
 
@@ -109,6 +113,7 @@ class InverseDynamicsNode(Node):
 
         self.hot_group = MutuallyExclusiveCallbackGroup()
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        stream = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         # The fallback executor rebuilds its wait set in Python on every turn, at a cost per
         # entity: the QoS-event handlers (one waitable each) are kept only on joint_states,
         # where an incompatible publisher is the likely mistake, and diagnostics run on a
@@ -116,13 +121,13 @@ class InverseDynamicsNode(Node):
         quiet_pub = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
         quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
                      'callback_group': self.hot_group, 'raw': True}
-        self._pub = self.create_publisher(JointState, 'feedforward_torques', qos, **quiet_pub)
+        self._pub = self.create_publisher(JointState, 'feedforward_torques', stream, **quiet_pub)
         self._cmd_pub = None
         if settings.effort_command_topic:
             self._cmd_pub = self.create_publisher(
-                Float64MultiArray, settings.effort_command_topic, qos, **quiet_pub)
+                Float64MultiArray, settings.effort_command_topic, stream, **quiet_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
-        self.create_subscription(JointState, 'joint_states', self.path.joint_state, qos,
+        self.create_subscription(JointState, 'joint_states', self.path.joint_state, stream,
                                  callback_group=self.hot_group, raw=True)
         self.create_subscription(JointTrajectory, 'desired_accelerations',
                                  self.path.accelerations, qos, **quiet_sub)

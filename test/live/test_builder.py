@@ -101,3 +101,38 @@ def test_refused_urdf_is_not_cached(tmp_path, monkeypatch):
     with pytest.raises(URDFError):
         ModelBuilder()('<robot name="x"><link name="a">')
     assert not list(tmp_path.glob('*.json'))
+
+
+def test_spare_child_builds_the_first_model(builder):
+    builder_mod.start_spare()
+    spare = builder_mod._spare
+    assert spare is not None and spare.poll() is None
+    xml = urdf_text('arm7')
+    ours = builder(xml, tip_link='tool0')
+    assert builder_mod._spare is None and spare.returncode == 0, 'the spare was not the builder'
+    assert_same_model(ours, RobotModel.from_urdf_string(xml, tip_link='tool0'), xml)
+    # A URDF the spare refuses gives the loader's message, as a fresh child's does.
+    builder_mod.start_spare()
+    bad = xml.replace('<mass value="0.73"/>', '<mass value="-0.73"/>')
+    with pytest.raises(URDFError) as ref:
+        RobotModel.from_urdf_string(bad)
+    with pytest.raises(URDFError) as got:
+        builder(bad)
+    assert str(got.value) == str(ref.value) and builder_mod._spare is None
+
+
+def test_spare_is_stopped_by_a_cached_model_and_replaced_when_dead(tmp_path, monkeypatch):
+    monkeypatch.setenv(model_cache.ENV, str(tmp_path))
+    xml = urdf_text('ur6')
+    ModelBuilder()(xml)  # fills the cache
+    builder_mod.start_spare()
+    spare = builder_mod._spare
+    assert ModelBuilder()(xml).robot_name == 'ur6'
+    assert builder_mod._spare is None and spare.wait(10.0) != 0, 'the spare was left running'
+    # A spare that died before use is not asked: a new child builds.
+    builder_mod.start_spare()
+    builder_mod._spare.kill()
+    builder_mod._spare.wait()
+    monkeypatch.setenv(model_cache.ENV, '')
+    assert ModelBuilder()(xml, tip_link='tool0').tip_link == 'tool0'
+    assert builder_mod._spare is None
