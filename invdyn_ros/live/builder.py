@@ -8,7 +8,8 @@ at a time, which would hold up the torque thread. So :class:`ModelBuilder` runs
 ``python -m invdyn_ros.live.builder``: the child parses and checks the URDF with
 :func:`invdyn_ros.description.urdf.model_from_urdf_string` (every check of
 ``RobotModel.from_urdf_string``, the same function) and returns the model's constructor
-arguments; the parent builds the RobotModel from them. A refused URDF raises the same exception
+arguments (with ``urdf_dynamics=True`` also the URDF's dynamics tags, read there as well); the
+parent builds the RobotModel from them. A refused URDF raises the same exception
 with the same message; Python warnings the loader gives are given again in the parent. Answers
 are kept in a disk cache (:mod:`invdyn_ros.live.model_cache`), so a node restarted with the same
 description starts without a child. When no child can be started (no interpreter on disk) the
@@ -36,6 +37,9 @@ RELOAD_NICE = 10
 """Niceness of a child that builds while torques flow (a reload): the torque thread, at the
 node's own priority, comes first. A prefetched build (at start) runs at the node's priority."""
 _PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
+_URDF_PARAMETERS = 'urdf_parameters'
+"""Where the child's answer carries the URDF's dynamics tags (``urdf_dynamics=True``)."""
+_URDF_SOURCE = 'URDF <dynamics>'
 
 _Key = Tuple[Any, Tuple[Tuple[str, str], ...]]
 """A build's identity: the URDF and its keyword arguments (name, repr of the value)."""
@@ -168,7 +172,12 @@ class ModelBuilder:
             warnings.warn(message, stacklevel=2)
         if status == 'error':
             raise value
-        return RobotModel(**value)
+        urdf = value.get(_URDF_PARAMETERS)
+        model = RobotModel(**{k: v for k, v in value.items() if k != _URDF_PARAMETERS})
+        if urdf is None:
+            return model
+        from invdyn_ros.description.parameters import ModelParameters
+        return model.with_parameters(ModelParameters.from_dict(urdf, _URDF_SOURCE))
 
     def close(self) -> None:
         """Stop every child still building (a waiting call then raises RuntimeError)."""
@@ -204,7 +213,11 @@ def _child() -> int:
         warnings.simplefilter('always')
         answer: Tuple[str, Any]
         try:
+            urdf_dynamics = kwargs.pop('urdf_dynamics', False)
             answer = ('ok', model_from_urdf_string(_Arguments, xml, **kwargs).kwargs)
+            if urdf_dynamics:  # read here too: the node process never parses the URDF
+                from invdyn_ros.description.parameters import from_urdf
+                answer[1][_URDF_PARAMETERS] = from_urdf(xml).to_dict()
         except Exception as err:  # noqa: B902 - handed to the parent, which raises it
             answer = ('error', err)
     found = [w.message for w in caught]

@@ -14,13 +14,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, FrozenSet, List, Optional, Tuple, TYPE_CHECKING, Union
 
+from invdyn_ros.errors import ParametersError
 from invdyn_ros.live import cdr
+from invdyn_ros.live import terms as terms_mod
 from invdyn_ros.live.joint_map import JointMap, listed
 from invdyn_ros.live.settings import Settings
 import numpy as np
 
 if TYPE_CHECKING:  # the model (and numba with it) loads when a configuration is built
     from invdyn_ros.core.model import RobotModel
+    from invdyn_ros.description.parameters import ModelParameters
 
 LAYOUT_CACHE_SIZE = 32
 """Distinct message layouts remembered per topic; beyond it the cache starts over."""
@@ -80,6 +83,10 @@ class Config:
     js_layouts: LayoutCache = field(default_factory=LayoutCache)
     acc_layouts: LayoutCache = field(default_factory=LayoutCache)
     wrench_layouts: LayoutCache = field(default_factory=LayoutCache)
+    terms: Optional[terms_mod.Terms] = None
+    """What the published torque sums (feedforward_terms), prepared for ``model``."""
+    file_parameters: Optional[ModelParameters] = None
+    """The model_parameters_file as read (None: no file); reused until the file is set again."""
 
     @property
     def index(self) -> Dict[str, int]:
@@ -89,28 +96,69 @@ class Config:
 
 def model_arguments(settings: Settings) -> Tuple[str, Dict[str, Any]]:
     """Return (URDF text, keyword arguments) of the base model ``settings`` describe."""
-    return settings.robot_description, {'base_link': settings.base_link,
-                                        'tip_link': settings.tip_link,
-                                        'gravity': settings.gravity,
-                                        'strict_inertia': settings.strict_inertia}
+    kwargs: Dict[str, Any] = {'base_link': settings.base_link, 'tip_link': settings.tip_link,
+                              'gravity': settings.gravity,
+                              'strict_inertia': settings.strict_inertia}
+    if settings.use_urdf_dynamics:  # only when asked: a cached build without it stays valid
+        kwargs['urdf_dynamics'] = True
+    return settings.robot_description, kwargs
+
+
+PARAMETERS_FILE = 'model_parameters_file'
+"""How :func:`load`'s reasons start when the parameters file is the culprit."""
+
+
+def with_file(base_model: RobotModel, params: ModelParameters) -> RobotModel:
+    """
+    Return ``base_model`` with a parameters file's values; raise ParametersError naming it.
+
+    The file must be for the model's robot; over a model that holds the URDF's dynamics tags
+    (``use_urdf_dynamics``) the file's joints and links replace the URDF's, one by one.
+    """
+    if params.robot != base_model.robot_name:
+        raise ParametersError(f"{params.source}: robot '{params.robot}' is not this model's "
+                              f"robot '{base_model.robot_name}'")
+    from invdyn_ros.description.parameters import ModelParameters
+    urdf = base_model.parameters
+    if isinstance(urdf, ModelParameters):  # the URDF's tags (use_urdf_dynamics)
+        params = urdf.merged(params)
+    return base_model.with_parameters(params)
+
+
+def _file_model(settings: Settings, base_model: RobotModel, known: Optional[ModelParameters]
+                ) -> Tuple[RobotModel, Optional[ModelParameters]]:
+    path = settings.model_parameters_file
+    if not path:
+        return base_model, None
+    if known is None or known.source != path:
+        from invdyn_ros.description.parameters import ModelParameters
+        known = ModelParameters.from_yaml(path)
+    return with_file(base_model, known), known
 
 
 def load(settings: Settings, base_model: Optional[RobotModel] = None,
-         build: Optional[Build] = None) -> Union[Config, str]:
+         build: Optional[Build] = None,
+         file_parameters: Optional[ModelParameters] = None) -> Union[Config, str]:
     """
     Build the configuration for ``settings``; answer it or the reason it cannot be built.
 
-    ``base_model`` (the payload-free model of the same description and frames) skips parsing
-    the URDF again when only the payload or the timeouts changed; ``build`` parses it
-    (RobotModel.from_urdf_string by default; the node builds in a child process).
+    ``base_model`` (the payload-free, file-free model of the same description, frames and
+    ``use_urdf_dynamics``) skips parsing the URDF again when only the payload, the parameters
+    file or the timeouts changed; ``build`` parses it (RobotModel.from_urdf_string by default;
+    the node builds in a child process). ``file_parameters``, when its source is the
+    ``model_parameters_file`` path, is used instead of reading the file again. A reason about
+    the parameters file starts with :data:`PARAMETERS_FILE`.
     """
     from invdyn_ros.core.model import RobotModel
     try:
         if base_model is None:
             xml, kwargs = model_arguments(settings)
             base_model = (build or RobotModel.from_urdf_string)(xml, **kwargs)
-        model = base_model if settings.payload is None else base_model.with_payload(
-            *settings.payload)
+        try:
+            tuned, file_parameters = _file_model(settings, base_model, file_parameters)
+        except ValueError as err:  # ParametersError, InertiaError: they name file and field
+            return f'{PARAMETERS_FILE}: {err}'
+        model = tuned if settings.payload is None else tuned.with_payload(*settings.payload)
         names = base_model.joint_names
         joints = settings.joints or names
         unknown = [j for j in joints if j not in names]
@@ -127,13 +175,15 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
                      frames=frozenset(base_model.link_names), q=np.zeros(n), v=np.zeros(n),
                      a_zero=np.zeros(n), names=JointMap(names),
                      torques=cdr.joint_state_template(joints), command=command,
-                     held_a=np.zeros(n), held_w=np.zeros(6), w_scratch=np.zeros(6))
+                     held_a=np.zeros(n), held_w=np.zeros(6), w_scratch=np.zeros(6),
+                     terms=terms_mod.prepare(model, settings.feedforward_terms),
+                     file_parameters=file_parameters)
         # The first call of a kernel loads (or compiles) it: do it here, not on the first
         # message. Inside the try: a model whose numbers overflow is refused here.
-        if model.tip_link is None:
-            model.inverse_dynamics(cfg.q, cfg.v, cfg.a_zero)
-        else:
-            model.inverse_dynamics(cfg.q, cfg.v, cfg.a_zero, np.zeros(6))
+        w0 = None if model.tip_link is None else np.zeros(6)
+        terms_mod.feedforward_torques(cfg, cfg.q, cfg.v, cfg.a_zero, w0)
+        terms_mod.feedforward_torques(cfg, cfg.q, cfg.v, cfg.a_zero, w0, cfg.v)
+        if model.tip_link is not None:
             model.wrench_to_tip(cfg.q, np.zeros(6), base_model.base_link)
     except ValueError as err:  # URDFError, InertiaError, StateError all name the culprit
         return str(err)

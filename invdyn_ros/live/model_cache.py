@@ -27,8 +27,8 @@ ENV = 'INVDYN_MODEL_CACHE'
 MAX_ENTRIES = 64
 _PACKAGE = Path(__file__).resolve().parents[1]
 _SOURCES = ('errors.py', 'core/inertia.py', 'core/spatial.py', 'description/urdf.py',
-            'description/xmlsafe.py', 'description/__init__.py', 'live/builder.py',
-            'live/model_cache.py')
+            'description/xmlsafe.py', 'description/__init__.py', 'description/parameters.py',
+            'live/builder.py', 'live/model_cache.py')
 _CATEGORIES = ('builtins', 'invdyn_ros.errors')
 """Modules a cached warning's category may come from."""
 _code_digest: Optional[str] = None

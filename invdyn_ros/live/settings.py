@@ -15,6 +15,7 @@ from typing import Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia
 from invdyn_ros.errors import InertiaError
+from invdyn_ros.live.terms import FRICTION_VELOCITIES, TERMS, terms_problem
 import numpy as np
 
 MAX_TIMEOUT = 60.0
@@ -30,7 +31,8 @@ Payload = Tuple[float, Tuple[float, float, float], Tuple[float, ...]]
 """(mass [kg], com (3,) [m] in tip_link, inertia (6,) ixx ixy ixz iyy iyz izz [kg m²])."""
 
 RUNTIME = frozenset({'robot_description', 'acceleration_timeout', 'wrench_timeout',
-                     'payload.mass', 'payload.com', 'payload.inertia'})
+                     'payload.mass', 'payload.com', 'payload.inertia',
+                     'model_parameters_file', 'friction_velocity', 'feedforward_terms'})
 """The parameters that may change while the node runs; the others are declared read-only."""
 
 
@@ -48,6 +50,11 @@ class Settings:
     wrench_timeout: float
     payload: Optional[Payload]
     strict_inertia: bool = True
+    model_parameters_file: str = ''
+    """Path of a model-parameters file ('' = none)."""
+    use_urdf_dynamics: bool = False
+    friction_velocity: str = 'measured'
+    feedforward_terms: Tuple[str, ...] = TERMS
 
 
 class Spec(NamedTuple):
@@ -115,6 +122,27 @@ PARAMETERS: Dict[str, Spec] = {
         'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes.',
         constraints=f'6 finite numbers within +-{MAX_PAYLOAD_INERTIA:g}, symmetric positive '
                     'semi-definite'),
+    'model_parameters_file': Spec(
+        '', 'string',
+        'Path of a model-parameters file (invdyn_model_parameters: 1): joint friction, armature '
+        'and link inertials, applied to the model. Empty: none. A new value (or the same one '
+        'set again) is read and applied off the torque path; a file that does not load is '
+        'refused and the running model stays.'),
+    'use_urdf_dynamics': Spec(
+        False, 'bool',
+        'true: take joint friction from the URDF <dynamics damping friction> and armature from '
+        "Drake's rotor tags; model_parameters_file overrides them joint by joint."),
+    'friction_velocity': Spec(
+        'measured', 'string',
+        'Velocity the friction is evaluated at: measured (the joint state) or desired (the '
+        'sampled trajectory, while one is active; otherwise the measured one).',
+        constraints=' or '.join(FRICTION_VELOCITIES)),
+    'feedforward_terms': Spec(
+        list(TERMS), 'string_array',
+        'What the published torque sums: inertial (M a, armature included), coriolis, gravity, '
+        'tip_wrench, friction. [gravity]: gravity compensation; [gravity, friction]: a '
+        'transparent arm.',
+        constraints=f'a non-empty subset of {", ".join(TERMS)}, no duplicates'),
 }
 DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
 """Each parameter's default value (None for ``joints``: the model's order)."""
@@ -230,7 +258,31 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
     strict = values['strict_inertia']
     if not isinstance(strict, bool):
         return f'strict_inertia must be true or false, got {strict!r}'
+    tuning = _tuning(values)
+    if isinstance(tuning, str):
+        return tuning
     return Settings(robot_description=text, base_link=base, tip_link=tip,
                     gravity=cast(Tuple[float, float, float], gravity), joints=joints,
                     effort_command_topic=topic, acceleration_timeout=acceleration_timeout,
-                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict)
+                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict,
+                    **tuning)
+
+
+def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
+    """Check the model-parameters and feed-forward-terms parameters (issue 10)."""
+    path = values.get('model_parameters_file', '')
+    if not isinstance(path, str):
+        return f'model_parameters_file must be a path (a string), got {path!r}'
+    urdf_dynamics = values.get('use_urdf_dynamics', False)
+    if not isinstance(urdf_dynamics, bool):
+        return f'use_urdf_dynamics must be true or false, got {urdf_dynamics!r}'
+    velocity = values.get('friction_velocity', 'measured')
+    if velocity not in FRICTION_VELOCITIES:
+        return (f'friction_velocity must be {" or ".join(FRICTION_VELOCITIES)}, '
+                f'got {velocity!r}')
+    terms = values.get('feedforward_terms', TERMS)
+    problem = terms_problem(terms)
+    if problem:
+        return f'feedforward_terms: {problem}'
+    return {'model_parameters_file': path, 'use_urdf_dynamics': urdf_dynamics,
+            'friction_velocity': velocity, 'feedforward_terms': tuple(terms)}

@@ -21,6 +21,7 @@ from invdyn_ros.errors import DynamicsError, StateError
 from invdyn_ros.live import cdr
 from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.joint_map import listed
+from invdyn_ros.live.terms import feedforward_torques
 import numpy as np
 
 MAX_ACCELERATION = 1e6
@@ -213,7 +214,7 @@ class TorquePath:
                 w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
                 if w is None:
                     return
-            tau = cfg.model.inverse_dynamics(q, v, a, w)
+            tau = feedforward_torques(cfg, q, v, a, w, None)  # None: friction at measured v
         except StateError:
             self.reject('joint_states', 'nonfinite', nonfinite_joints(entry.names, take, q, v))
             return

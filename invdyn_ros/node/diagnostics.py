@@ -7,7 +7,7 @@ is shared by both threads and guarded by a lock. Times are time.monotonic() seco
 """
 import threading
 import time
-from typing import Dict, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
@@ -65,6 +65,7 @@ class Activity:
                    for k, c in sorted(rejected.items())]
         values.append(KeyValue(key='model', value=cfg.model.summary() if cfg else 'none'))
         values.append(KeyValue(key='joints', value=', '.join(cfg.joints) if cfg else ''))
+        values += tuning(cfg)
         fixups = cfg.model.warnings if cfg else ()
         values.append(KeyValue(key='model warnings', value=str(len(fixups))))
         values += [KeyValue(key=f'model warning {i}', value=text)
@@ -80,3 +81,15 @@ class Activity:
             level, text = DiagnosticStatus.OK, 'computing feed-forward torques'
         return DiagnosticStatus(level=level, name=f'{name}: feed-forward torques', message=text,
                                 hardware_id=cfg.model.robot_name if cfg else '', values=values)
+
+
+def tuning(cfg) -> List[KeyValue]:
+    """Return the parameters file in use (or none) and what the published torque sums."""
+    if cfg is None:
+        return [KeyValue(key='model parameters file', value='none'),
+                KeyValue(key='feedforward terms', value=''),
+                KeyValue(key='friction velocity', value='')]
+    settings = cfg.settings
+    return [KeyValue(key='model parameters file', value=settings.model_parameters_file or 'none'),
+            KeyValue(key='feedforward terms', value=', '.join(settings.feedforward_terms)),
+            KeyValue(key='friction velocity', value=settings.friction_velocity)]

@@ -104,8 +104,14 @@ class InverseDynamicsNode(Node):
             cfg = feedforward.load(settings, build=self._builder)
             self._check_context()
             if isinstance(cfg, str):
+                if cfg.startswith(feedforward.PARAMETERS_FILE):
+                    raise StartupError(f'{cfg}; the node does not start')
                 raise StartupError(f'robot_description parameter does not load: {cfg}')
             self._install(cfg, 'the robot_description parameter')
+        elif settings.model_parameters_file:
+            problem = _file_problem(settings.model_parameters_file)
+            if problem:  # the robot and joint checks wait for the model
+                raise StartupError(f'{problem}; the node does not start')
 
         self.hot_group = MutuallyExclusiveCallbackGroup()
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -187,10 +193,11 @@ class InverseDynamicsNode(Node):
         if cur is not None and msg.data == cur.settings.robot_description:
             return
         cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data),
-                               build=self._builder)
+                               build=self._builder,
+                               file_parameters=cur.file_parameters if cur else None)
         if isinstance(cfg, str):
             kept = 'the running model stays' if cur else 'still no model'
-            self._reject('robot_description', 'invalid', f'{cfg}; {kept}', error=True)
+            self._reject(_culprit(cfg), 'invalid', f'{cfg}; {kept}', error=True)
             return
         self._install(cfg, 'the robot_description topic')
 
@@ -221,15 +228,26 @@ class InverseDynamicsNode(Node):
         cur = self.config
         xml = settings.robot_description or (cur.settings.robot_description if cur else '')
         cfg = None
+        # Setting model_parameters_file, even to the same path, reads the file again.
+        reread = any(p.name == 'model_parameters_file' for p in ours)
         if xml:
-            same = cur is not None and cur.settings.robot_description == xml
+            same = (cur is not None and cur.settings.robot_description == xml
+                    and cur.settings.use_urdf_dynamics == settings.use_urdf_dynamics)
+            known = cur.file_parameters if cur is not None and not reread else None
             cfg = feedforward.load(dataclasses.replace(settings, robot_description=xml),
-                                   cur.base_model if same else None, build=self._builder)
+                                   cur.base_model if same else None, build=self._builder,
+                                   file_parameters=known)
             if isinstance(cfg, str):
                 kept = 'the running model stays' if cur else 'still no model'
-                self._reject('robot_description', 'invalid',
+                self._reject(_culprit(cfg), 'invalid',
                              f'{cfg}; set through the parameter, refused; {kept}', error=True)
                 return SetParametersResult(successful=False, reason=cfg)
+        elif reread and settings.model_parameters_file:
+            problem = _file_problem(settings.model_parameters_file)
+            if problem:
+                self._reject('model_parameters_file', 'invalid', f'{problem}; refused',
+                             error=True)
+                return SetParametersResult(successful=False, reason=problem)
         self._pending = (values, settings, cfg)
         return SetParametersResult(successful=True)
 
@@ -279,6 +297,22 @@ class InverseDynamicsNode(Node):
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(diag)
+
+
+def _culprit(reason: str) -> str:
+    """Return the topic/parameter a load's refusal is counted under (``<it>/invalid``)."""
+    return ('model_parameters_file' if reason.startswith(feedforward.PARAMETERS_FILE)
+            else 'robot_description')
+
+
+def _file_problem(path: str) -> str:
+    """Read a model-parameters file without a model; return why it is refused, or ''."""
+    from invdyn_ros.description.parameters import ModelParameters
+    try:
+        ModelParameters.from_yaml(path)
+    except ValueError as err:
+        return f'{feedforward.PARAMETERS_FILE}: {err}'
+    return ''
 
 
 def main(args=None) -> int:
