@@ -196,6 +196,11 @@ BAD_STARTS = {
     'tip_link': ({'robot_description': ARM, 'tip_link': 'gripper_tcp'}, 'gripper_tcp'),
     'joints': ({'robot_description': ARM, 'joints': ['joint1', 'finger']}, 'finger'),
     'int_gravity': ({'robot_description': ARM, 'gravity': [0, 0, -10]}, 'gravity'),
+    'feedforward_terms': ({'robot_description': ARM, 'feedforward_terms': ['gravity', 'inertia']},
+                          "unknown term 'inertia'"),
+    'model_parameters_file': ({'robot_description': ARM,
+                               'model_parameters_file': '/no/such/arm7_params.yaml'},
+                              'model_parameters_file: /no/such/arm7_params.yaml: cannot read'),
 }
 
 
