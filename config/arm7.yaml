@@ -37,3 +37,9 @@
       mass: 0.0
       com: [0.0, 0.0, 0.0]
       inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+    # Friction and armature (see config/invdyn.yaml): none by default for the bundled arm.
+    model_parameters_file: ""
+    use_urdf_dynamics: false
+    friction_velocity: measured
+    feedforward_terms: [inertial, coriolis, gravity, tip_wrench, friction]

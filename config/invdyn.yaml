@@ -41,3 +41,17 @@
       mass: 0.0
       com: [0.0, 0.0, 0.0]
       inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+    # Joint friction, armature and link inertials from a model-parameters file
+    # (invdyn_model_parameters: 1, e.g. written by invdyn_identify). "" = none. Settable at
+    # runtime: the new file is applied off the torque path, a bad one refused (the old stays).
+    model_parameters_file: ""
+    # model_parameters_file: /path/to/robot_params.yaml
+    # true: also read friction from the URDF's <dynamics damping friction> and armature from
+    # Drake's rotor tags (many URDFs carry simulation values there); the file overrides them.
+    use_urdf_dynamics: false
+    # Friction evaluated at the measured velocity, or "desired" (the sampled trajectory's).
+    friction_velocity: measured
+    # What the published torque sums (any non-empty subset). [gravity]: pure gravity
+    # compensation; [gravity, friction]: the "transparent arm".
+    feedforward_terms: [inertial, coriolis, gravity, tip_wrench, friction]
