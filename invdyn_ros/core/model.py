@@ -259,11 +259,12 @@ class RobotModel(VelocityTerms):
 
     def with_parameters(self, params: Parameters) -> 'RobotModel':
         """
-        Return a copy with the joint friction and armature of ``params`` (ModelParameters).
+        Return a copy with the joint friction, armature and link inertials of ``params``.
 
-        Joints ``params`` does not name get none; this model is unchanged. Raise
-        ParametersError, naming the source, for another robot or a joint the model does not
-        actuate. (Link inertials of ``params.links`` are applied by ``from_urdf_*``.)
+        ``params`` (ModelParameters) replaces whatever parameters this model has: joints it does
+        not name get no friction or armature, links it does not name keep the URDF's
+        ``<inertial>``; this model is unchanged. Raise ParametersError, naming the source, for
+        another robot, a joint the model does not actuate or a link it does not model.
         """
         where = params.source or 'model parameters'
         if params.robot != self._robot_name:
@@ -309,8 +310,8 @@ class RobotModel(VelocityTerms):
         if unknown:
             raise ParametersError(f'{where}: links.{unknown[0]}: not a modelled link of robot '
                                   f"'{self._robot_name}'")
-        if not links:
-            return self._G_unloaded
+        if not links and not (self._parameters is not None and self._parameters.links):
+            return self._G_unloaded  # this model's bodies are the URDF's already
         return np.array([spatial_inertia_at(*compound(parts[k])) if k in parts
                          else np.zeros((6, 6)) for k in range(len(self._body_joints))])
 

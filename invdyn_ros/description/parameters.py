@@ -26,7 +26,7 @@ import math
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
-from invdyn_ros.core.inertia import check_inertia
+from invdyn_ros.core.inertia import check_inertia, psd_tolerance
 from invdyn_ros.errors import InertiaError, ParametersError
 import numpy as np
 
@@ -210,6 +210,14 @@ def _link(item: Any, where: str) -> LinkInertial:
         check_inertia(mass, link.matrix(), f'{where}.inertia: ')
     except InertiaError as err:
         raise ParametersError(str(err)) from None
+    # Unlike a URDF's (CAD exports often miss it), a file's inertia must be one that a mass
+    # distribution can have: its principal moments satisfy I1 + I2 ≥ I3.
+    moments = np.linalg.eigvalsh(link.matrix())
+    if moments[0] + moments[1] < moments[2] - psd_tolerance(link.matrix()):
+        raise ParametersError(
+            f'{where}.inertia: principal moments {", ".join(f"{m:.4g}" for m in moments)} '
+            'kg m^2 break the triangle inequality (I1 + I2 >= I3): no mass distribution has '
+            'them')
     return link
 
 

@@ -198,3 +198,20 @@ def test_urdf_dynamics_only_when_asked():
     assert not plain.friction_torques(v).any()
     np.testing.assert_allclose(asked.friction_torques(v)[1],
                                0.3 * np.tanh(2.0 / 0.01) + 0.8 * 2.0, rtol=1e-14)
+
+
+def test_new_parameters_replace_earlier_link_inertials():
+    """Parameters naming no link give the URDF's inertials back, whatever the model had."""
+    base = RobotModel.from_urdf_string(urdf_text('arm7'))
+    heavy = ModelParameters.from_dict({'invdyn_model_parameters': 1, 'robot': 'arm7',
+                                       'links': {'link5': {'mass': 9.0, 'com': [0, 0, 0.05],
+                                                           'inertia': [0.1, 0, 0, 0.1, 0,
+                                                                       0.1]}}}, 'heavy')
+    joints_only = ModelParameters.from_dict({'invdyn_model_parameters': 1, 'robot': 'arm7',
+                                             'joints': {'joint2': {'armature': 0.5}}}, 'j')
+    q, v, a = random_states(RNG, urdf_text('arm7'), base.joint_names, 5)
+    again = base.with_parameters(heavy).with_parameters(joints_only)
+    np.testing.assert_array_equal(again.inverse_dynamics(q, v, a),
+                                  base.with_parameters(joints_only).inverse_dynamics(q, v, a))
+    assert not np.allclose(base.with_parameters(heavy).gravity_torques(q),
+                           base.gravity_torques(q))

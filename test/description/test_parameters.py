@@ -88,6 +88,8 @@ def _with(path, value):
     ('links.link7.com', [0.0, 0.0], 'links.link7.com: must be a list of 3 numbers'),
     ('links.link7.inertia', [1.0, 0.0, 0.0, -1.0, 0.0, 1.0],
      'links.link7.inertia: <inertia> is not positive semi-definite'),
+    ('links.link7.inertia', [0.01, 0.0, 0.0, 0.01, 0.0, 0.03],
+     'links.link7.inertia: principal moments 0.01, 0.01, 0.03 kg m^2 break the triangle'),
     ('links.link7.inertia', None, 'links.link7: missing inertia'),
     ('links.link7.density', 2.0, 'links.link7: unknown key density'),
 ])
