@@ -17,6 +17,7 @@ from typing import Optional
 from invdyn_ros.bag import fastcdr, msgs
 from invdyn_ros.bag.accel import check_window, DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.desired import FEEDFORWARD_STATES
 from invdyn_ros.bag.result import CheckResult
 from invdyn_ros.bag.stream import CHUNK, CONTEXT_S, Pass, Plan, Restart
 from invdyn_ros.errors import BagError, InvdynError
@@ -59,6 +60,8 @@ class CheckOptions:
     """Joint states computed at a time; any size gives the same numbers (tests use tiny ones)."""
     context: float = CONTEXT_S
     """[s] of messages held before and read after a chunk to pair and fit its samples."""
+    feedforward_state: str = 'measured'
+    """'measured' or 'desired': the state τ is computed at (invdyn_node's feedforward_state)."""
 
 
 def _robot_xml(args, reader: BagReader) -> tuple[str, str]:
@@ -129,6 +132,9 @@ def _plan(args: CheckOptions, reader: BagReader) -> Plan:
     """Check the bag's topics against the options, build the model and say what to read."""
     from invdyn_ros.core.model import RobotModel
     js_topic = args.joint_states_topic
+    if args.feedforward_state not in FEEDFORWARD_STATES:
+        raise BagError(f'--feedforward-state {args.feedforward_state!r}: use one of '
+                       f'{", ".join(FEEDFORWARD_STATES)}')
     if js_topic not in reader.topics or not reader.topics[js_topic].count:
         raise BagError(f'bag {reader.path}: no messages on {js_topic} ({reader.describe()})'
                        + (f'; {reader.problem}' if reader.problem else ''))

@@ -74,7 +74,7 @@ def to_json(result: CheckResult) -> dict:
     def clean(values):
         return [None if not np.isfinite(x) else float(x) for x in values]
 
-    return {
+    report = {
         'bag': result.bag,
         'robot': result.robot,
         'samples': result.samples,
@@ -90,6 +90,8 @@ def to_json(result: CheckResult) -> dict:
         'warnings': list(result.warnings),
         'truncated': result.problem,
     }
+    report.update(result.extra)  # feedforward_state, measured_state_fallback, trajectories
+    return report
 
 
 def json_text(result: CheckResult) -> str:

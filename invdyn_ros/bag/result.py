@@ -42,6 +42,8 @@ class CheckResult:
     """Log (receive) time of the bag's first message [ns since the epoch]."""
     shown: Optional[dict[str, np.ndarray]] = None
     """Every k-th compared sample for plots: time (M,) [s], computed, reference (M, n)."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """JSON report keys of the optional parts of the check (feedforward state, trajectories)."""
 
     @property
     def samples(self) -> int:

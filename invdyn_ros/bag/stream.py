@@ -23,7 +23,7 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, msgs
+from invdyn_ros.bag import align, desired, msgs
 from invdyn_ros.bag.accel import local_fit
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.result import CheckResult
@@ -140,6 +140,10 @@ class Pass:
         self.stride = max(1, total // PLOT_POINTS)
         self.shown: list = []
         self.kept: Optional[list] = [] if args.keep_samples else None
+        self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's (issue 9)
+        if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
+            self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
+                                           args.feedforward_state)
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
@@ -217,6 +221,8 @@ class Pass:
                 raise BagError(f'{where}: {count} joint states without a complete effort field: '
                                'give --reference-topic')
             return js.log_ns, js.stamp_ns, js.values
+        if topic == plan.accel_topic and self.desired is not None:
+            return self.desired.series(items, where)
         if topic == plan.accel_topic:
             acc = msgs.accel_series(items, self.reader.topics[topic].msgtype, self.names, where,
                                     args.accel_field, decode)
@@ -282,7 +288,13 @@ class Pass:
         base = stamp if js_stamped else log
         if self.t0 is None:
             self.t0 = int(base[0])
-        if plan.accel_topic:
+        if plan.accel_topic and self.desired is not None:
+            accel, q, v, stale, by_log = self.desired.pair(
+                self.rows[plan.accel_topic], stamp, log, q, v,
+                plan.by_stamp[plan.accel_topic] and js_stamped)
+            self.counts['accel_stale'] += stale
+            self.counts['accel_by_log'] += by_log
+        elif plan.accel_topic:
             acc_rows, fresh = self._partner(plan.accel_topic, stamp, log, exact=True,
                                             timeout=args.accel_timeout)
             acc = self.rows[plan.accel_topic].take('acceleration', acc_rows)
@@ -403,6 +415,10 @@ class Pass:
                            f'({ref_source})')
         if counts['skipped']:
             notes.append(f'{counts["skipped"]} of {total} joint states skipped (no reference)')
+        if self.desired is not None:
+            notes += self.desired.notes(total)
+        extra = (self.desired.report() if self.desired is not None
+                 else desired.untracked(args.feedforward_state, total))
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
         fields = {
             'bag': str(self.reader.path), 'joint_names': self.names, 'time': None,
@@ -410,7 +426,7 @@ class Pass:
             'acceleration_source': accel_source, 'robot': plan.model.robot_name,
             'problem': self.reader.problem, 'notes': tuple(notes),
             'warnings': plan.model.warnings, 'summary': self.summary,
-            'start_ns': self.reader.start_ns,
+            'start_ns': self.reader.start_ns, 'extra': extra,
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))

@@ -18,6 +18,7 @@ from typing import Optional, Sequence
 
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.check import CheckOptions
+from invdyn_ros.bag.desired import FEEDFORWARD_STATES
 from invdyn_ros.bag.stream import CHUNK
 from invdyn_ros.live.settings import DEFAULTS
 
@@ -54,6 +55,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--accel-timeout', type=float, default=DEFAULTS['acceleration_timeout'],
                    metavar='S',
                    help='an acceleration older than S s counts as zero, as in invdyn_node '
+                   '(default %(default)s)')
+    p.add_argument('--feedforward-state', choices=FEEDFORWARD_STATES, default='measured',
+                   help='compute τ at the measured state, or at the desired (q_d, v_d) of the '
+                   'trajectory on the acceleration topic, as invdyn_node’s feedforward_state '
                    '(default %(default)s)')
     p.add_argument('--no-strict-inertia', dest='strict_inertia', action='store_false',
                    help='replace a URDF inertia that is not positive semi-definite by the '
