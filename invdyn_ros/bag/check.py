@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 from invdyn_ros.bag import fastcdr, msgs
 from invdyn_ros.bag.accel import check_window, DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.desired import FEEDFORWARD_STATES
+from invdyn_ros.bag.observe import DEFAULT_GAIN, TOPIC as OBSERVER_TOPIC
 from invdyn_ros.bag.result import CheckResult
 from invdyn_ros.bag.stream import CHUNK, CONTEXT_S, Pass, Plan, Restart
 from invdyn_ros.errors import BagError, InvdynError
@@ -62,6 +63,13 @@ class CheckOptions:
     """[s] of messages held before and read after a chunk to pair and fit its samples."""
     feedforward_state: str = 'measured'
     """'measured' or 'desired': the state τ is computed at (invdyn_node's feedforward_state)."""
+    observer: bool = False
+    """Run invdyn_node's momentum observer over the joint states (needs their effort)."""
+    observer_gain: Any = DEFAULT_GAIN
+    """K [1/s], one value or one per model joint (the node's observer.gain)."""
+    collision_threshold: Any = 0.0
+    """|r| [N m | N] flagged as a collision, one value or one per joint; 0 = off."""
+    external_topic: str = OBSERVER_TOPIC
 
 
 def _robot_xml(args, reader: BagReader) -> tuple[str, str]:
@@ -114,7 +122,8 @@ def check(args: CheckOptions) -> CheckResult:
             output = None
             if args.output:
                 from invdyn_ros.bag.report import OutputBag
-                output = OutputBag(reader, args.output, args.computed_topic)
+                output = OutputBag(reader, args.output, args.computed_topic,
+                                   args.external_topic if args.observer else None)
             try:
                 result = Pass(reader, plan, output).run()
             except BaseException as err:

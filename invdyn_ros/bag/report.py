@@ -61,6 +61,9 @@ def table_of(report: dict) -> str:
                      f'{ref[j]:13.4f}')
     lines.append(f'{"all":<{width}}  {np.sqrt(np.mean(rms ** 2)):11.3e}  '
                  f'{np.max(worst):13.3e}  (torques in N m, forces in N)')
+    if report.get('observer'):
+        from invdyn_ros.bag.observe import table as observer_table
+        lines += observer_table(report)
     if report['truncated']:
         lines.append(f'  WARNING: damaged bag, only the messages before the damage: '
                      f'{report["truncated"]}')
@@ -90,7 +93,8 @@ def to_json(result: CheckResult) -> dict:
         'warnings': list(result.warnings),
         'truncated': result.problem,
     }
-    report.update(result.extra)  # feedforward_state, measured_state_fallback, trajectories
+    report.update(result.extra)  # feedforward_state, measured_state_fallback, trajectories,
+    # observer
     return report
 
 
@@ -116,15 +120,32 @@ def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
         arrays = (result.time, result.computed, result.reference)
         t, computed, reference = (x[::step] for x in arrays)
     n = len(result.joint_names)
-    fig, axes = plt.subplots(n, 2, figsize=(13, 1.9 * n + 1.0), sharex=True, squeeze=False)
+    observed = (result.shown or {}).get('observer_r')  # --observer: a third column, r
+    cols = 2 if observed is None else 3
+    fig, axes = plt.subplots(n, cols, figsize=(6.5 * cols, 1.9 * n + 1.0), sharex=True,
+                             squeeze=False)
     for j, name in enumerate(result.joint_names):
-        ax_val, ax_res = axes[j]
+        ax_val, ax_res = axes[j][:2]
         ax_val.plot(t, reference[:, j], color='0.55', lw=2.2, label='reference')
         ax_val.plot(t, computed[:, j], color='tab:blue', lw=1.0, label='computed')
         ax_val.set_ylabel(name, fontsize=8)
         ax_res.plot(t, computed[:, j] - reference[:, j], color='tab:red', lw=0.8)
         ax_res.axhline(0.0, color='0.7', lw=0.6)
         ax_res.ticklabel_format(axis='y', style='sci', scilimits=(-3, 3))
+    if observed is not None:
+        obs = result.extra['observer']
+        for j in range(n):
+            ax = axes[j, 2]
+            ax.plot(result.shown['observer_time'], observed[:, j], color='tab:purple', lw=0.8)
+            thr = obs['collision_threshold'][j]
+            for y in ((thr, -thr) if thr else ()):
+                ax.axhline(y, color='tab:orange', lw=0.6, ls='--')
+            for c in obs['crossings']:
+                if c['joint'] == result.joint_names[j]:
+                    ax.axvline(c['time'], color='tab:red', lw=0.6)
+        axes[0, 2].set_title('external torque r (observer; threshold dashed, crossings red)',
+                             fontsize=9)
+        axes[-1, 2].set_xlabel('time [s]')
     axes[0, 0].set_title(f'torque: computed vs {result.reference_source}', fontsize=9)
     axes[0, 1].set_title('residual computed - reference', fontsize=9)
     axes[0, 0].legend(loc='upper right', fontsize=7)
@@ -148,20 +169,26 @@ class OutputBag:
     are known (`flush`). The bag appears under its path only when complete (`close`).
     """
 
-    def __init__(self, reader: BagReader, path: str, topic: str = '/computed_torques') -> None:
+    def __init__(self, reader: BagReader, path: str, topic: str = '/computed_torques',
+                 external_topic: Optional[str] = None) -> None:
         """Open the new bag beside `path` under a temporary name; declare the topics."""
         self.reader, self.path, self.topic = reader, path, topic
+        self.external_topic = external_topic  # --observer's r (JointState), or None
         self.queue: deque = deque()  # (topic, log [ns], stored bytes) in read order
         self._computed: deque = deque()  # (log [ns], CDR bytes) in log order
+        self._external: deque = deque()  # the same for external_topic
+        ours = {topic, external_topic}
         with self._guard():
             self._writer = BagWriter(path, overwrite=True)
             # An earlier check's output holds the topic already: the new torques replace it.
             for meta in reader.topics.values():
-                if meta.name != topic:
+                if meta.name not in ours:
                     self._writer.add_topic(
                         meta.name, meta.msgtype, latched=meta.latched,
                         typestore=reader.typestore if reader.kind != 'rosbag1' else None)
             self._writer.add_topic(topic, msgs.JOINT_STATE)
+            if external_topic:
+                self._writer.add_topic(external_topic, msgs.JOINT_STATE)
 
     @contextmanager
     def _guard(self):
@@ -174,20 +201,29 @@ class OutputBag:
         """Queue computed messages (log times [ns], non-decreasing, after earlier ones)."""
         self._computed.extend(zip(log.tolist(), cdrs))
 
+    def external(self, log: np.ndarray, cdrs: list) -> None:
+        """Queue external-torque messages (log times [ns], non-decreasing, after earlier ones)."""
+        self._external.extend(zip(log.tolist(), cdrs))
+
     def flush(self, before_ns: Optional[int]) -> None:
         """Write the queued messages logged before `before_ns` (None: all, and the rest)."""
         queue, computed, writer, topic = self.queue, self._computed, self._writer, self.topic
+        external, ext_topic = self._external, self.external_topic
         cdr = self.reader.cdr
         with self._guard():
             while queue and (before_ns is None or queue[0][1] < before_ns):
                 name, stamp, raw = queue.popleft()
                 while computed and computed[0][0] <= stamp:
                     writer.write(topic, *computed.popleft())
-                if name != topic:
+                while external and external[0][0] <= stamp:
+                    writer.write(ext_topic, *external.popleft())
+                if name != topic and name != ext_topic:
                     writer.write(name, stamp, cdr(raw, name))
             if before_ns is None:
                 while computed:
                     writer.write(topic, *computed.popleft())
+                while external:
+                    writer.write(ext_topic, *external.popleft())
 
     def close(self) -> None:
         """Finish the bag and give it its name."""

@@ -23,7 +23,7 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, desired, msgs
+from invdyn_ros.bag import align, desired, msgs, observe
 from invdyn_ros.bag.accel import local_fit
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.result import CheckResult
@@ -144,6 +144,11 @@ class Pass:
         if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
             self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
                                            args.feedforward_state)
+        self.observer: Optional[observe.Observation] = None  # --observer (issue 14)
+        if args.observer:
+            self.observer = observe.Observation(plan.model, args.observer_gain,
+                                                args.collision_threshold,
+                                                keep=args.keep_samples)
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
@@ -211,15 +216,16 @@ class Pass:
         def decode(raw):
             return self.reader.deserialize(raw, topic)
         if topic == plan.joint_topic:
-            need = ('position', 'velocity') + (('effort',) if plan.reference_topic is None
-                                               and args.compare else ())
+            effort = (plan.reference_topic is None and args.compare) or args.observer
+            need = ('position', 'velocity') + (('effort',) if effort else ())
             js = msgs.joint_series(items, self.names, where, fields=need, decode=decode)
             if js.values['position'] is None or js.values['velocity'] is None:
                 raise BagError(f'{where}: {count} joint states, but not all carry positions and '
                                'velocities for every joint')
             if 'effort' in need and js.values['effort'] is None:
                 raise BagError(f'{where}: {count} joint states without a complete effort field: '
-                               'give --reference-topic')
+                               + ('--observer needs the measured effort of every joint'
+                                  if args.observer else 'give --reference-topic'))
             return js.log_ns, js.stamp_ns, js.values
         if topic == plan.accel_topic and self.desired is not None:
             return self.desired.series(items, where)
@@ -323,6 +329,11 @@ class Pass:
             raise BagError(f'{self.where}: {err}') from None
         reference, compared = self._reference(i0, i1, stamp, log)
         time = (base - self.t0) * 1e-9
+        r = None
+        if self.observer is not None:  # on the measured state, whatever feedforward_state
+            r = self.observer.chunk(base, time, js.values['position'][i0:i1],
+                                    js.values['velocity'][i0:i1], js.values['effort'][i0:i1],
+                                    a, self.stride)
         self.counts['states'] += b - a
         self.counts['skipped'] += int(np.sum(~compared))
         rows = np.flatnonzero(compared)
@@ -338,6 +349,8 @@ class Pass:
             ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1))
             cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
             self.output.computed(log[ok], cdrs)
+            if r is not None:
+                self.observer.output(self.output, stamp, log, r)
 
     def _partner(self, topic: str, stamp, log, exact: bool, timeout: float) -> tuple:
         """Pair joint states with the held rows of `topic`: (row indices, fresh mask)."""
@@ -419,6 +432,7 @@ class Pass:
             notes += self.desired.notes(total)
         extra = (self.desired.report() if self.desired is not None
                  else desired.untracked(args.feedforward_state, total))
+        extra['observer'] = self.observer.report() if self.observer is not None else None
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
         fields = {
             'bag': str(self.reader.path), 'joint_names': self.names, 'time': None,
@@ -430,6 +444,10 @@ class Pass:
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))
+        if self.observer is not None:
+            fields['shown'].update(self.observer.plotted())
+            if self.observer.kept is not None:
+                fields['inputs']['external_torques'] = np.concatenate(self.observer.kept)
         return CheckResult(**fields)
 
 

@@ -16,9 +16,11 @@ from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
+from invdyn_ros.bag import observe
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.check import CheckOptions
 from invdyn_ros.bag.desired import FEEDFORWARD_STATES
+from invdyn_ros.bag.observe import DEFAULT_GAIN
 from invdyn_ros.bag.stream import CHUNK
 from invdyn_ros.live.settings import DEFAULTS
 
@@ -28,6 +30,13 @@ def _positive(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f'must be at least 1, got {value}')
     return value
+
+
+def _numbers(text: str):
+    try:
+        return observe.values(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +69,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help='compute τ at the measured state, or at the desired (q_d, v_d) of the '
                    'trajectory on the acceleration topic, as invdyn_node’s feedforward_state '
                    '(default %(default)s)')
+    p.add_argument('--observer', action='store_true',
+                   help='run invdyn_node’s momentum observer over the joint states (needs '
+                   'their effort): per joint RMS and peak of the external torque r, threshold '
+                   'crossings; --plot and --output carry /external_torques')
+    p.add_argument('--observer-gain', type=_numbers, default=DEFAULT_GAIN, metavar='K[,K...]',
+                   help='observer gain [1/s], one value or one per model joint (the node’s '
+                   'observer.gain; default %(default)s)')
+    p.add_argument('--collision-threshold', type=_numbers, default=0.0, metavar='N[,N...]',
+                   help='|r| [N m | N] above which a collision is flagged, one value or one per '
+                   'model joint; 0 = off (the node’s observer.collision_threshold; default '
+                   '%(default)s)')
     p.add_argument('--no-strict-inertia', dest='strict_inertia', action='store_false',
                    help='replace a URDF inertia that is not positive semi-definite by the '
                    'nearest valid one (reported as a warning) instead of refusing the URDF')
