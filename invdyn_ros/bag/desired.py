@@ -236,8 +236,10 @@ class Tracker:
         return notes
 
 
-def untracked(state: str, total: int) -> dict:
-    """Return the JSON keys when the accelerations do not come from a JointTrajectory topic."""
-    return {'feedforward_state': state,
-            'measured_state_fallback': total if state == 'desired' else 0,
-            'trajectories': None}
+def untracked(state: str, total: int) -> tuple[dict, list]:
+    """Return (JSON keys, notes) when the accelerations come from no JointTrajectory topic."""
+    desired = state == 'desired'
+    notes = [f'feedforward state desired: all {total} joint states used the measured state '
+             '(the accelerations come with no positions and velocities)'] if desired else []
+    return {'feedforward_state': state, 'measured_state_fallback': total if desired else 0,
+            'trajectories': None}, notes

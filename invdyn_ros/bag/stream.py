@@ -429,9 +429,10 @@ class Pass:
         if counts['skipped']:
             notes.append(f'{counts["skipped"]} of {total} joint states skipped (no reference)')
         if self.desired is not None:
-            notes += self.desired.notes(total)
-        extra = (self.desired.report() if self.desired is not None
-                 else desired.untracked(args.feedforward_state, total))
+            extra, more = self.desired.report(), self.desired.notes(total)
+        else:
+            extra, more = desired.untracked(args.feedforward_state, total)
+        notes += more
         extra['observer'] = self.observer.report() if self.observer is not None else None
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
         fields = {

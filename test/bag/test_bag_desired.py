@@ -12,7 +12,7 @@ compared with Pinocchio's (tools/pin_oracle.py) at those states.
 """
 import json
 
-from bagfactory import BagMaker, excitation, oracle_torques, Trajectory, URDF_DIR
+from bagfactory import BagMaker, excitation, make_bag, oracle_torques, Trajectory, URDF_DIR
 from invdyn_ros import RobotModel
 from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.bag.report import to_json
@@ -262,3 +262,17 @@ def test_measured_is_the_default_and_one_point_bags_keep_their_keys(case, capsys
     assert report['feedforward_state'] == 'measured' and report['measured_state_fallback'] == 0
     with pytest.raises(Exception, match='--feedforward-state'):
         check(CheckOptions(str(path), feedforward_state='planned'))
+
+
+@pytest.mark.parametrize('accel', ['joint_state', None])
+def test_desired_without_trajectories_falls_back_and_says_so(arm, tmp_path, accel):
+    """JointState accelerations, or estimated ones, carry no desired state: all measured."""
+    js = excitation(7, duration=0.5, rate=500.0, amplitude=0.3)
+    path = make_bag(tmp_path / 'bag', arm, js, xml=ARM, accel=accel is not None,
+                    accel_type=accel or 'trajectory')
+    desired = to_json(_run(path, 'desired'))
+    measured = to_json(_run(path, 'measured'))
+    assert desired['trajectories'] is None
+    assert desired['measured_state_fallback'] == desired['samples'] == len(js.t)
+    assert any(n.startswith('feedforward state desired: all') for n in desired['notes'])
+    assert desired['rms_error'] == measured['rms_error']
