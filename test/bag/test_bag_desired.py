@@ -266,7 +266,7 @@ def test_measured_is_the_default_and_one_point_bags_keep_their_keys(case, capsys
 
 @pytest.mark.parametrize('accel', ['joint_state', None])
 def test_desired_without_trajectories_falls_back_and_says_so(arm, tmp_path, accel):
-    """JointState accelerations, or estimated ones, carry no desired state: all measured."""
+    """Accelerations in a JointState, or estimated ones, carry no desired state: all measured."""
     js = excitation(7, duration=0.5, rate=500.0, amplitude=0.3)
     path = make_bag(tmp_path / 'bag', arm, js, xml=ARM, accel=accel is not None,
                     accel_type=accel or 'trajectory')
