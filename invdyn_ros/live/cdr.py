@@ -294,3 +294,14 @@ def float64_multiarray_template(n: int, label: str) -> Template:
     w.u32(0)  # layout.data_offset
     offset = w.doubles(n)
     return Template(w.buf, offset, n, stamped=False)
+
+
+def wrench_stamped_template(frame_id: str) -> Template:
+    """Return a geometry_msgs/WrenchStamped in ``frame_id``; values = (force, torque) (6,)."""
+    w = _Writer()
+    w.buf += bytes(8)  # the stamp, written per message
+    w.string(frame_id)
+    w.align(8)
+    offset = len(w.buf)
+    w.buf += bytes(48)
+    return Template(w.buf, offset, 6, stamped=True)

@@ -48,6 +48,12 @@ class Settings:
     wrench_timeout: float
     payload: Optional[Payload]
     strict_inertia: bool = True
+    observer_enabled: bool = False
+    observer_gain: Tuple[float, ...] = (50.0,)
+    """K [1/s]: one for all joints or one per joint in ``joints`` order (checked at load)."""
+    observer_threshold: Tuple[float, ...] = (0.0,)
+    """Collision thresholds [N m | N], one or per joint as the gain; 0 = off."""
+    managed: bool = False
 
 
 class Spec(NamedTuple):
@@ -115,6 +121,25 @@ PARAMETERS: Dict[str, Spec] = {
         'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes.',
         constraints=f'6 finite numbers within +-{MAX_PAYLOAD_INERTIA:g}, symmetric positive '
                     'semi-definite'),
+    'observer.enabled': Spec(
+        False, 'bool',
+        'true: run the momentum observer on the measured effort of joint_states and publish '
+        'external_torques (and external_wrench with a tip_link) and collision events.'),
+    'observer.gain': Spec(
+        [50.0], 'double_array',
+        'Observer gain K [1/s]: one value for every joint or one per joint in `joints` order '
+        '(then `joints` must name every model joint). The estimate is the external torque '
+        'through K/(s + K): time constant 1/K.',
+        constraints='1 or one per joint, finite, > 0'),
+    'observer.collision_threshold': Spec(
+        [0.0], 'double_array',
+        'Collision threshold [N m | N] on |external torque|, one value for every joint or one '
+        'per joint in `joints` order; 0 = no collision detection for that joint.',
+        constraints='1 or one per joint, finite, >= 0'),
+    'managed': Spec(
+        False, 'bool',
+        'true: run invdyn_node as a managed (lifecycle) node: no subscriptions until configured '
+        'and activated through the lifecycle services. Read at start only.'),
 }
 DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
 """Each parameter's default value (None for ``joints``: the model's order)."""
@@ -192,6 +217,19 @@ def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Pa
     return mass, cast(Tuple[float, float, float], com), inertia
 
 
+def _observer_values(value: Any, name: str, positive: bool) -> Union[Tuple[float, ...], str]:
+    try:
+        out = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        return f'{name} must be a list of numbers, got {value!r}'
+    if not out:
+        return f'{name} must have one value or one per joint, got none'
+    for j, x in enumerate(out):
+        if not math.isfinite(x) or (x <= 0.0 if positive else x < 0.0):
+            return (f'{name}[{j}] = {x!r}: must be finite and ' + ('> 0' if positive else '>= 0'))
+    return out
+
+
 def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
     """
     Check a full set of parameter values; answer :class:`Settings` or the reason they fail.
@@ -230,7 +268,24 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
     strict = values['strict_inertia']
     if not isinstance(strict, bool):
         return f'strict_inertia must be true or false, got {strict!r}'
+    # The observer's rows are read with defaults: callers that predate them pass no values.
+    flags = {}
+    for name in ('observer.enabled', 'managed'):
+        flags[name] = values.get(name, DEFAULTS[name])
+        if not isinstance(flags[name], bool):
+            return f'{name} must be true or false, got {flags[name]!r}'
+    gain = _observer_values(values.get('observer.gain', DEFAULTS['observer.gain']),
+                            'observer.gain', positive=True)
+    if isinstance(gain, str):
+        return gain
+    threshold = _observer_values(values.get('observer.collision_threshold',
+                                            DEFAULTS['observer.collision_threshold']),
+                                 'observer.collision_threshold', positive=False)
+    if isinstance(threshold, str):
+        return threshold
     return Settings(robot_description=text, base_link=base, tip_link=tip,
                     gravity=cast(Tuple[float, float, float], gravity), joints=joints,
                     effort_command_topic=topic, acceleration_timeout=acceleration_timeout,
-                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict)
+                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict,
+                    observer_enabled=flags['observer.enabled'], observer_gain=gain,
+                    observer_threshold=threshold, managed=flags['managed'])

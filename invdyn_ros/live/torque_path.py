@@ -167,6 +167,8 @@ class TorquePath:
         self.reject = reject
         self.publish = publish
         self.config: Optional[Config] = None
+        self.observer: Optional[Any] = None
+        """An :class:`invdyn_ros.live.observer_path.ObserverPath`, fed each answered state."""
         # Latest accepted inputs: (receipt time [s], the base model they were checked against,
         # ...). A new URDF drops them; a payload change keeps them.
         self._acc: Optional[Tuple[float, Any, np.ndarray]] = None
@@ -226,8 +228,11 @@ class TorquePath:
         if cfg.command is not None:
             np.copyto(cfg.command.values, out.values)
             command = cfg.command.message()
-        self.publish(out.message(cdr.stamp(buf, entry.layout)), command)
+        stamp = cdr.stamp(buf, entry.layout)
+        self.publish(out.message(stamp), command)
         activity.counts['feedforward_torques'] += 1
+        if self.observer is not None:
+            self.observer.joint_state(cfg, buf, entry.names, take, entry.effort, dtype, stamp)
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:

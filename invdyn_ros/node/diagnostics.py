@@ -80,3 +80,16 @@ class Activity:
             level, text = DiagnosticStatus.OK, 'computing feed-forward torques'
         return DiagnosticStatus(level=level, name=f'{name}: feed-forward torques', message=text,
                                 hardware_id=cfg.model.robot_name if cfg else '', values=values)
+
+
+def observer_status(name: str, report, cfg) -> DiagnosticStatus:
+    """
+    Return the observer's status (:class:`invdyn_ros.live.observer_path.Report`) as a message.
+
+    ERROR after a collision onset since the last status, naming the joints; WARN while the
+    observer waits for joint states with effort; OK otherwise.
+    """
+    return DiagnosticStatus(level=bytes([report.level]),
+                            name=f'{name}: external torque observer', message=report.message,
+                            hardware_id=cfg.model.robot_name if cfg else '',
+                            values=[KeyValue(key=k, value=v) for k, v in report.values])

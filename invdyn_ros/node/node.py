@@ -15,18 +15,20 @@ import gc
 import sys
 import threading
 import time
-from typing import List, Optional
+from typing import List, Optional, Union
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.live import feedforward
+from invdyn_ros.live import observer_path
 from invdyn_ros.live import settings as settings_mod
 from invdyn_ros.live.builder import ModelBuilder
 from invdyn_ros.live.feedforward import Config
+from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
-from invdyn_ros.node.diagnostics import Activity
+from invdyn_ros.node.diagnostics import Activity, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -81,6 +83,23 @@ class InverseDynamicsNode(Node):
             raise ExternalShutdownException()
 
     def _setup(self) -> None:
+        settings = self._prepare()
+        self._load_model(settings, warm=True)
+        self._create_publishers()
+        self._create_subscriptions()
+        # Following the topic is decided once: a node started with a description never
+        # switches to whatever robot_state_publisher happens to latch.
+        self._follows_topic = not settings.robot_description
+        if self._follows_topic:
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.create_subscription(String, 'robot_description', self._on_description, latched)
+            self.get_logger().info('robot_description parameter empty: waiting for the '
+                                   'robot_description topic')
+        self._start()
+
+    # The steps of _setup, which the managed node (node/managed.py) runs at its transitions.
+    def _prepare(self) -> settings_mod.Settings:
         try:
             params.declare(self)
         except ParameterException as err:
@@ -93,50 +112,75 @@ class InverseDynamicsNode(Node):
         self._pending = None
         self.activity = Activity(WARN_PERIOD)
         self.path = TorquePath(self.activity, self._reject, self._publish)
+        self.observer = None
+        if settings.observer_enabled:
+            self.observer = self.path.observer = ObserverPath(self._publish_observer)
         self._builder = ModelBuilder()
-        if settings.robot_description:
+        self.hot_group = MutuallyExclusiveCallbackGroup()
+        return settings
+
+    def _load_model(self, settings: settings_mod.Settings, warm: bool) -> None:
+        if settings.robot_description and warm:
             # The child parses the URDF while this process loads the compiled kernels.
             xml, kwargs = feedforward.model_arguments(settings)
             self._builder.prefetch(xml, **kwargs)
-        feedforward.warm_up()
+        if warm:
+            feedforward.warm_up()
         self._check_context()
         if settings.robot_description:
-            cfg = feedforward.load(settings, build=self._builder)
+            cfg = self._load(settings)
             self._check_context()
             if isinstance(cfg, str):
                 raise StartupError(f'robot_description parameter does not load: {cfg}')
             self._install(cfg, 'the robot_description parameter')
 
-        self.hot_group = MutuallyExclusiveCallbackGroup()
+    def _load(self, settings: settings_mod.Settings,
+              base_model=None) -> Union[Config, str]:
+        """Build a configuration (feedforward.load) and check the observer settings on it."""
+        cfg = feedforward.load(settings, base_model, build=self._builder)
+        if isinstance(cfg, str) or not settings.observer_enabled:
+            return cfg
+        problem = observer_path.check(cfg)
+        if problem:
+            return problem
+        observer_path.warm_up(cfg)
+        return cfg
+
+    def _create_publishers(self) -> None:
+        settings = self._settings
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # The fallback executor rebuilds its wait set in Python on every turn, at a cost per
         # entity: the QoS-event handlers (one waitable each) are kept only on joint_states,
         # where an incompatible publisher is the likely mistake, and diagnostics run on a
         # thread. The inputs are taken as CDR bytes (raw) and answered with bytes.
         quiet_pub = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
-        quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
-                     'callback_group': self.hot_group, 'raw': True}
         self._pub = self.create_publisher(JointState, 'feedforward_torques', qos, **quiet_pub)
         self._cmd_pub = None
         if settings.effort_command_topic:
             self._cmd_pub = self.create_publisher(
                 Float64MultiArray, settings.effort_command_topic, qos, **quiet_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
-        self.create_subscription(JointState, 'joint_states', self.path.joint_state, qos,
-                                 callback_group=self.hot_group, raw=True)
-        self.create_subscription(JointTrajectory, 'desired_accelerations',
-                                 self.path.accelerations, qos, **quiet_sub)
-        self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
-                                 **quiet_sub)
-        # Following the topic is decided once: a node started with a description never
-        # switches to whatever robot_state_publisher happens to latch.
-        self._follows_topic = not settings.robot_description
-        if self._follows_topic:
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self.create_subscription(String, 'robot_description', self._on_description, latched)
-            self.get_logger().info('robot_description parameter empty: waiting for the '
-                                   'robot_description topic')
+        self._observer_pubs = {}
+        if settings.observer_enabled:
+            for topic, kind in (('external_torques', JointState), ('collision', JointState),
+                                ('external_wrench', WrenchStamped)):
+                if topic != 'external_wrench' or settings.tip_link:
+                    self._observer_pubs[topic] = self.create_publisher(kind, topic, qos,
+                                                                       **quiet_pub)
+
+    def _create_subscriptions(self) -> list:
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
+                     'callback_group': self.hot_group, 'raw': True}
+        return [
+            self.create_subscription(JointState, 'joint_states', self.path.joint_state, qos,
+                                     callback_group=self.hot_group, raw=True),
+            self.create_subscription(JointTrajectory, 'desired_accelerations',
+                                     self.path.accelerations, qos, **quiet_sub),
+            self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
+                                     **quiet_sub)]
+
+    def _start(self) -> None:
         self._diag_stop = threading.Event()
         self._diag_thread = threading.Thread(target=self._diagnostics_loop, daemon=True,
                                              name='invdyn_diagnostics')
@@ -168,6 +212,9 @@ class InverseDynamicsNode(Node):
         if command is not None:
             self._cmd_pub.publish(command)
 
+    def _publish_observer(self, topic: str, message: bytes) -> None:
+        self._observer_pubs[topic].publish(message)
+
     # ------------------------------------------------------------------ refusals
     def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
         suppressed = self.activity.refuse(f'{topic}/{key}', time.monotonic())
@@ -186,8 +233,7 @@ class InverseDynamicsNode(Node):
         cur = self.config
         if cur is not None and msg.data == cur.settings.robot_description:
             return
-        cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data),
-                               build=self._builder)
+        cfg = self._load(dataclasses.replace(self._settings, robot_description=msg.data))
         if isinstance(cfg, str):
             kept = 'the running model stays' if cur else 'still no model'
             self._reject('robot_description', 'invalid', f'{cfg}; {kept}', error=True)
@@ -223,8 +269,8 @@ class InverseDynamicsNode(Node):
         cfg = None
         if xml:
             same = cur is not None and cur.settings.robot_description == xml
-            cfg = feedforward.load(dataclasses.replace(settings, robot_description=xml),
-                                   cur.base_model if same else None, build=self._builder)
+            cfg = self._load(dataclasses.replace(settings, robot_description=xml),
+                             cur.base_model if same else None)
             if isinstance(cfg, str):
                 kept = 'the running model stays' if cur else 'still no model'
                 self._reject('robot_description', 'invalid',
@@ -275,8 +321,11 @@ class InverseDynamicsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
-        status = self.activity.status(self.get_fully_qualified_name(), self.config, now)
+        name = self.get_fully_qualified_name()
+        status = self.activity.status(name, self.config, now)
         diag = DiagnosticArray(status=[status])
+        if self.observer is not None:
+            diag.status.append(observer_status(name, self.observer.report(), self.config))
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(diag)
 

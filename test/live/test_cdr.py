@@ -168,3 +168,17 @@ def test_templates_are_what_rosbags_serialises(names):
     arr = T['std_msgs/msg/Float64MultiArray'](
         layout=T['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0), data=tau)
     assert command.message() == bytes(STORE.serialize_cdr(arr, 'std_msgs/msg/Float64MultiArray'))
+
+
+@pytest.mark.parametrize('frame', ['tool0', '', 'a_longer_frame_name'])
+def test_wrench_template_is_what_rosbags_serialises(frame):
+    template = cdr.wrench_stamped_template(frame)
+    template.values[:] = [1.0, -2.0, 3.5, 0.25, -0.5, 7.0]   # force, torque
+    V = T['geometry_msgs/msg/Vector3']
+    msg = T['geometry_msgs/msg/WrenchStamped'](
+        header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+            sec=-3, nanosec=999), frame_id=frame),
+        wrench=T['geometry_msgs/msg/Wrench'](force=V(x=1.0, y=-2.0, z=3.5),
+                                             torque=V(x=0.25, y=-0.5, z=7.0)))
+    expected = bytes(STORE.serialize_cdr(msg, 'geometry_msgs/msg/WrenchStamped'))
+    assert template.message(struct.pack('<iI', -3, 999)) == expected
