@@ -30,7 +30,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'invdyn_node = invdyn_ros.node.node:main',
+            'invdyn_node = invdyn_ros.node.managed:main',
             'invdyn_check = invdyn_ros.cli.check:main',
             'invdyn_play = invdyn_ros.cli.play:main',
             'invdyn_record = invdyn_ros.cli.record:main',

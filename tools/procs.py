@@ -8,7 +8,7 @@ import sys
 from typing import Dict, List, Optional, Tuple
 
 CONSOLE_MODULES = {
-    'invdyn_node': 'invdyn_ros.node.node',
+    'invdyn_node': 'invdyn_ros.node.managed',
     'invdyn_check': 'invdyn_ros.cli.check',
     'invdyn_play': 'invdyn_ros.cli.play',
     'invdyn_record': 'invdyn_ros.cli.record',

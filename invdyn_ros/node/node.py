@@ -15,7 +15,7 @@ import gc
 import sys
 import threading
 import time
-from typing import List, Optional, Union
+from typing import Callable, List, Optional, Union
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -330,8 +330,13 @@ class InverseDynamicsNode(Node):
         self._diag_pub.publish(diag)
 
 
-def main(args=None) -> int:
-    """Run invdyn_node until SIGINT/SIGTERM; answer 1 if it cannot start, 2 for bad args."""
+def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:
+    """
+    Run invdyn_node until SIGINT/SIGTERM; answer 1 if it cannot start, 2 for bad args.
+
+    ``node_class()``, called once rclpy is initialised, answers the class to run (the console
+    script's :func:`invdyn_ros.node.managed.main` picks the lifecycle node with it).
+    """
     try:
         rclpy.init(args=args)
     except Exception as err:  # noqa: B902 - rcl's RCLError is not part of rclpy's API
@@ -354,7 +359,7 @@ def main(args=None) -> int:
     node = executor = None
     rc = 0
     try:
-        node = InverseDynamicsNode(freeze_gc=True)
+        node = (node_class() if node_class else InverseDynamicsNode)(freeze_gc=True)
         executor = executors.make(node, kind)
         node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()

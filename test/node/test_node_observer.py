@@ -167,8 +167,13 @@ def test_noise_below_the_threshold_is_never_flagged(arm, model):
     events_before = len(arm.collisions)
     run = simulate(model, even_stamps(1.2, start_ns=60 * NS), K, noise=0.3, seed=4,
                    on_after=10.0)
+    # The first sample restarts the observer (ending an earlier test's collision); the status
+    # after it still reports that test's onsets, so the check starts with the next one.
+    stamps = stream(arm, run.select(slice(0, 1)))
+    n = len(arm.diagnostics)
+    arm.wait(lambda: len(arm.diagnostics) > n, 'a status after the restart', timeout=5.0)
     diag_before = len(arm.diagnostics)
-    stamps = stream(arm, run)
+    stamps += stream(arm, run.select(slice(1, None)))
     r = np.array([m.effort for m in external(arm, stamps)])
     assert r.std() > 0.01, 'the noise must show in r'
     # One status reported after the last sample covers every sample since the one before.

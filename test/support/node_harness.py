@@ -78,12 +78,13 @@ class Harness:
     """An InverseDynamicsNode under test and a peer node wired to all its topics."""
 
     def __init__(self, context, node_overrides: List[Parameter],
-                 command_topic: Optional[str] = None, namespace: Optional[str] = None) -> None:
+                 command_topic: Optional[str] = None, namespace: Optional[str] = None,
+                 node_class=InverseDynamicsNode) -> None:
         self.context = context
         # A namespace of its own: harnesses (of any run on the domain) never hear each other.
         self.namespace = namespace or unique_namespace()
-        self.node = InverseDynamicsNode(context=context, parameter_overrides=node_overrides,
-                                        namespace=self.namespace)
+        self.node = node_class(context=context, parameter_overrides=node_overrides,
+                               namespace=self.namespace)
         self.peer = rclpy.create_node('invdyn_test_peer', context=context,
                                       namespace=self.namespace)
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -111,6 +112,8 @@ class Harness:
         for t in self._threads:
             t.start()
         try:
+            if node_class is not InverseDynamicsNode:
+                return  # a managed node: its test drives it to where it subscribes
             self.wait(lambda: all(p.get_subscription_count() > 0
                                   for p in (self.pub_js, self.pub_acc, self.pub_wrench)),
                       'the node subscribing to its inputs')
