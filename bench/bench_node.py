@@ -19,7 +19,11 @@ EventsExecutor, so that it takes little of the two cores itself. Printed, from o
 4. a real 1 kHz bag replayed at 1x by invdyn_play (default options) into a second invdyn_node
    while invdyn_record records its answers (replay_bag.py says which bag);
 5. process start to first torque, with an empty model cache (the URDF parsed in the builder's
-   child) and again with the cache the first start filled; each process's resident memory.
+   child) and again with the cache the first start filled; each process's resident memory;
+6. the momentum observer: 1 kHz of states with effort in alternating turns into the node and
+   into two with observer.enabled and a collision threshold, one whose external_torques and
+   external_wrench this process subscribes, one without subscribers (collision detection
+   only): CPU per joint state, on vs off, and the ratios.
 
 Speed is not a test: nothing is asserted. Run it in a network namespace of its own.
 
@@ -37,6 +41,7 @@ import threading
 import time
 from typing import Dict, List, Optional
 
+from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.bag.msgs import joint_state_cdr
 import numpy as np
 import rclpy
@@ -186,14 +191,15 @@ class Target:
         return self.log.read()
 
 
-def states(n: int) -> List[bytearray]:
+def states(n: int, effort: bool = False) -> List[bytearray]:
     """Return ``n`` arm7 states 1 ms apart as CDR bytes: positions [rad], velocities [rad/s]."""
     base = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
     out = []
     for t in np.arange(n) * 1e-3:
         q = base + 0.3 * np.sin(np.pi * t + np.arange(7))
         v = 0.3 * np.pi * np.cos(np.pi * t + np.arange(7))
-        out.append(bytearray(joint_state_cdr(0, NAMES, position=q, velocity=v)))
+        tau = np.linspace(-5.0, 5.0, 7) if effort else ()   # a measured torque [N m]
+        out.append(bytearray(joint_state_cdr(0, NAMES, position=q, velocity=v, effort=tau)))
     return out
 
 
@@ -348,6 +354,16 @@ def report(f: dict) -> None:
               f'(default options) into invdyn_node, invdyn_record recording the answers')
         print(f'  answered {r["answered"]} of {r["sent"]} ({_pct(r["answered"], r["sent"])})'
               f'   must 99.9 %; player: {" / ".join(x.strip() for x in r["player"])}')
+    o = f.get('observer')
+    if o:
+        off = o['invdyn_node'][3] / max(o['invdyn_node'][1], 1) * 1e6
+        print(f'observer, 1 kHz of states with effort, {args.turns} alternating turns x '
+              f'{args.turn_seconds:g} s; CPU per joint state [us], observer off: {off:.1f}')
+        for label, what in (('observer', 'external_torques + external_wrench subscribed'),
+                            ('observer, unsubscribed', 'no subscriber (collisions only)')):
+            on = o[label][3] / max(o[label][1], 1) * 1e6
+            print(f'  observer on, {what:46s}{on:8.1f}   ratio {on / off:.2f}   must 1.3 / '
+                  f'goal 1.1; answered {_pct(o[label][1], o[label][2])}')
     load = ' '.join(f'{x:.2f}' for x in f['load_after'])
     print(f'load average at the end {load}')
 
@@ -380,6 +396,10 @@ def main(argv=None) -> int:
         params = Path(tmp) / 'params.yaml'
         params.write_text(yaml.safe_dump({'/**/inverse_dynamics': {'ros__parameters': {
             'robot_description': ARM, 'tip_link': 'tool0'}}}))
+        observed = Path(tmp) / 'observer.yaml'
+        observed.write_text(yaml.safe_dump({'/**/inverse_dynamics': {'ros__parameters': {
+            'observer.enabled': True, 'observer.gain': [50.0],
+            'observer.collision_threshold': [1000.0]}}}))
         rclpy.init()
         driver = rclpy.create_node('bench_driver')
         executor = EventsExecutor()
@@ -400,7 +420,7 @@ def main(argv=None) -> int:
         def node_cmd(ns: str) -> List[str]:
             return [str(exe), '--ros-args', '-r', f'__ns:={ns}', '--params-file', str(params)]
         ours = Target('invdyn_node', driver, f'/{tag}_node', node_cmd(f'/{tag}_node'))
-        echo = floor = None
+        echo = floor = obs = quiet = None
         figures = {'load_before': load_before, 'args': args}
         try:
             wait_first_answer(ours, msgs, 60.0)
@@ -422,11 +442,22 @@ def main(argv=None) -> int:
             figures['reload'] = reload_loop(driver, ours, msgs, args.reload_seconds)
             figures['memory'] = {t.label: memory_mb(t.proc.pid) for t in (ours, echo)}
             figures['first'] = (ours.t_first, warm.t_first, echo.t_first)
+            obs = Target('observer', driver, f'/{tag}_obs',
+                         node_cmd(f'/{tag}_obs') + ['--params-file', str(observed)])
+            for topic in ('external_torques', 'external_wrench'):   # published to someone
+                driver.create_subscription(JointState if topic[-1] == 's' else WrenchStamped,
+                                           f'/{tag}_obs/{topic}', lambda raw: None, QOS,
+                                           raw=True)
+            wait_first_answer(obs, msgs, 60.0)
+            quiet = Target('observer, unsubscribed', driver, f'/{tag}_quiet',
+                           node_cmd(f'/{tag}_quiet') + ['--params-file', str(observed)])
+            wait_first_answer(quiet, msgs, 60.0)
+            figures['observer'] = turns([ours, obs, quiet], states(1000, effort=True), args)
             figures['executor'] = next((line.split('executor: ')[1] for line in
                                         ours.stderr().splitlines() if 'executor: ' in line),
                                        '?')
         finally:
-            for target in (ours, echo, floor):
+            for target in (ours, echo, floor, obs, quiet):
                 if target is not None:
                     target.stop()
         if not args.no_replay:

@@ -41,3 +41,17 @@
       mass: 0.0
       com: [0.0, 0.0, 0.0]
       inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+    # The momentum observer (all off by default): external joint torques estimated from the
+    # measured effort of joint_states, published on external_torques (and external_wrench
+    # with a tip_link), collision events on `collision`. gain K [1/s] and collision_threshold
+    # [N m | N]: one value for all joints, or one per joint in `joints` order (then `joints`
+    # must list every model joint); threshold 0 = no collision detection for that joint.
+    observer:
+      enabled: false
+      gain: [50.0]
+      collision_threshold: [0.0]
+
+    # true: a managed (lifecycle) node, started unconfigured: configure (loads the model from
+    # robot_description) and activate it through its lifecycle services. Read at start only.
+    managed: false

@@ -123,12 +123,17 @@ class ObserverPath:
     The observer's share of the joint-state callback, and what the diagnostics read.
 
     ``publish(topic, message)`` sends CDR bytes on ``external_torques``, ``external_wrench``
-    or ``collision``. Counters are written on the hot thread and read by the diagnostics
-    thread (ints and list appends: atomic in CPython; the collision log has a lock).
+    or ``collision``; the first two only while :attr:`listening` says someone subscribes.
+    Counters are written on the hot thread and read by the diagnostics thread (ints and list
+    appends: atomic in CPython; the collision log has a lock).
     """
 
     def __init__(self, publish: Callable[[str, bytes], None]) -> None:
         self.publish = publish
+        self.listening = {'external_torques': True, 'external_wrench': True}
+        """Whether a topic has subscribers (the node keeps it up to date from its publishers'
+        matched events): r and F are encoded and published only for someone. The observer and
+        the collision monitor run either way, and ``collision`` is always published."""
         self._state: Optional[State] = None
         self.counts: Dict[str, int] = dict.fromkeys(
             ('observed', 'no_effort', 'nonfinite_effort', 'restarts', 'collisions'), 0)
@@ -187,12 +192,13 @@ class ObserverPath:
                 state.monitor.update(0, None)
             return
         state.last = r
-        out = state.torques
-        r.take(cfg.out_index, out=out.values)
-        self.publish('external_torques', out.message(stamp))
-        if state.wrench is not None:
-            with np.errstate(all='ignore'):  # a non-finite F is published as such, not printed
-                F = external_wrench(cfg.model, cfg.q, r)
+        listening = self.listening
+        if listening['external_torques']:
+            out = state.torques
+            r.take(cfg.out_index, out=out.values)
+            self.publish('external_torques', out.message(stamp))
+        if state.wrench is not None and listening['external_wrench']:
+            F = external_wrench(cfg.model, cfg.q, r)   # compiled: no numpy warnings to silence
             F.take(_F_M, out=state.wrench.values)
             self.publish('external_wrench', state.wrench.message(stamp))
         if state.monitor is not None:

@@ -11,6 +11,7 @@ older than their timeouts. The three inputs arrive as CDR bytes and the answers 
 is parsed in a child process (:mod:`invdyn_ros.live.builder`), so a build never blocks a torque.
 """
 import dataclasses
+import functools
 import gc
 import sys
 import threading
@@ -162,11 +163,21 @@ class InverseDynamicsNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
         self._observer_pubs = {}
         if settings.observer_enabled:
+            # A publish costs ~50 us of CPU: r and F go out only while someone subscribes.
             for topic, kind in (('external_torques', JointState), ('collision', JointState),
                                 ('external_wrench', WrenchStamped)):
+                if topic in self.observer.listening:
+                    self.observer.listening[topic] = False
+                    events = PublisherEventCallbacks(
+                        matched=functools.partial(self._on_matched, topic),
+                        use_default_callbacks=False)
                 if topic != 'external_wrench' or settings.tip_link:
-                    self._observer_pubs[topic] = self.create_publisher(kind, topic, qos,
-                                                                       **quiet_pub)
+                    self._observer_pubs[topic] = self.create_publisher(
+                        kind, topic, qos, **(quiet_pub if topic == 'collision' else
+                                             {'event_callbacks': events}))
+
+    def _on_matched(self, topic: str, info) -> None:
+        self.observer.listening[topic] = info.current_count > 0
 
     def _create_subscriptions(self) -> list:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

@@ -125,6 +125,8 @@ def test_every_transition_and_outputs_only_when_active(ros_context, model):
         g = model.gravity_torques(Q)
         h.wait(lambda: h.node._observer_pubs['external_torques'].get_subscription_count() > 0,
                'the peer subscribing to external_torques')
+        h.wait(lambda: h.node.observer.listening['external_torques'],
+               'the node seeing the external_torques subscriber')
         for k in range(3):
             h.send_effort((500, k * 1_000_000), g)
         h.wait(lambda: (500, 2_000_000) in h.external, 'external torques while active')

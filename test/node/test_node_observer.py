@@ -63,6 +63,8 @@ def arm(module_context):
     h.peer.create_subscription(JointState, 'collision', keep(h.collisions), qos)
     h.wait(lambda: all(p.get_subscription_count() > 0 for p in h.node._observer_pubs.values()),
            'the peer subscribing to the observer topics')
+    # The node publishes r and F only once its publishers' matched events have told it.
+    h.wait(lambda: all(h.node.observer.listening.values()), 'the node seeing the subscribers')
     yield h
     h.close()
 
@@ -220,3 +222,38 @@ def test_per_joint_values_need_every_joint_in_joints(ros_context):
             Parameter('robot_description', value=ARM), Parameter('joints', value=NAMES[:2]),
             Parameter('observer.enabled', value=True),
             Parameter('observer.collision_threshold', value=[1.0, 2.0])])
+
+
+def test_a_new_model_starts_the_observer_over(arm, model):
+    run = simulate(model, even_stamps(0.01, start_ns=100 * NS), K, on_after=10.0)
+    first = stream(arm, run.select(slice(0, 4)))
+    external(arm, first)   # observed: the first initialises, the others answer
+    try:
+        assert all(r.successful for r in arm.set_params(**{'payload.mass': 0.5}))
+        rest = stream(arm, run.select(slice(4, None)))   # the stamps go on without a gap
+        got = external(arm, rest)   # the first after the new model initialises again
+        assert len(got) == len(rest) - 1
+    finally:
+        assert all(r.successful for r in arm.set_params(**{'payload.mass': 0.0}))
+
+
+def test_without_subscribers_nothing_is_encoded_but_collisions_still_are(module_context, model):
+    h = Harness(module_context, [
+        Parameter('robot_description', value=ARM), Parameter('tip_link', value=TIP),
+        Parameter('observer.enabled', value=True), Parameter('observer.gain', value=[K]),
+        Parameter('observer.collision_threshold', value=THRESHOLD)])
+    try:
+        got = []
+        h.peer.create_subscription(JointState, 'collision', got.append, 10)
+        h.wait(lambda: h.node._observer_pubs['collision'].get_subscription_count() > 0,
+               'the peer subscribing to collision')
+        assert h.node.observer.listening == {'external_torques': False,
+                                             'external_wrench': False}
+        run = simulate(model, even_stamps(0.4, start_ns=5 * NS), K, joint_step=STEP,
+                       on_after=ON)
+        stream(h, run)
+        h.wait(lambda: len(got) >= 2, 'the collision events without other subscribers')
+        assert sorted(n for m in got for n in m.name) == ['joint2', 'joint4']
+        assert h.node.observer.counts['observed'] == len(run.stamps_ns)
+    finally:
+        h.close()
