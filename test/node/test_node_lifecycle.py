@@ -18,6 +18,7 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, Q, TIMEOUT
 import numpy as np
 import pytest
+from rcl_interfaces.msg import Log
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -185,9 +186,17 @@ def test_shutdown_from_a_configured_state(ros_context, from_state):
     '', urdf_text('arm7').replace('<mass value=', '<mass value="-1.0" x=', 1)])
 def test_a_failed_configure_leaves_the_node_unconfigured(ros_context, description, model):
     h = start(ros_context, robot_description=description)
+    logged = []
+    h.peer.create_subscription(Log, '/rosout', logged.append, 100)
     try:
+        time.sleep(QUIET)   # the /rosout subscription matched
         assert not h.transition(Transition.TRANSITION_CONFIGURE)
         assert h.state() == 'unconfigured'
+        h.wait(lambda: any('configure failed' in m.msg and m.level == Log.ERROR
+                           for m in list(logged)), 'the reason logged as an error')
+        reason = next(m.msg for m in list(logged) if 'configure failed' in m.msg)
+        expected = 'robot_description parameter is empty' if not description else 'does not load'
+        assert expected in reason, reason
         assert h.node.config is None and h.input_subscriptions() == []
         assert not h.transition(Transition.TRANSITION_ACTIVATE)   # not from unconfigured
         assert h.state() == 'unconfigured'
