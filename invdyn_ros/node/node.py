@@ -11,22 +11,25 @@ older than their timeouts. The three inputs arrive as CDR bytes and the answers 
 is parsed in a child process (:mod:`invdyn_ros.live.builder`), so a build never blocks a torque.
 """
 import dataclasses
+import functools
 import gc
 import sys
 import threading
 import time
-from typing import List, Optional
+from typing import Callable, List, Optional, Union
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.live import feedforward
+from invdyn_ros.live import observer_path
 from invdyn_ros.live import settings as settings_mod
 from invdyn_ros.live.builder import ModelBuilder
 from invdyn_ros.live.feedforward import Config
+from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
-from invdyn_ros.node.diagnostics import Activity
+from invdyn_ros.node.diagnostics import Activity, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -85,6 +88,23 @@ class InverseDynamicsNode(Node):
             raise ExternalShutdownException()
 
     def _setup(self) -> None:
+        settings = self._prepare()
+        self._load_model(settings, warm=True)
+        self._create_publishers()
+        self._create_subscriptions()
+        # Following the topic is decided once: a node started with a description never
+        # switches to whatever robot_state_publisher happens to latch.
+        self._follows_topic = not settings.robot_description
+        if self._follows_topic:
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.create_subscription(String, 'robot_description', self._on_description, latched)
+            self.get_logger().info('robot_description parameter empty: waiting for the '
+                                   'robot_description topic')
+        self._start()
+
+    # The steps of _setup, which the managed node (node/managed.py) runs at its transitions.
+    def _prepare(self) -> settings_mod.Settings:
         try:
             params.declare(self)
         except ParameterException as err:
@@ -97,15 +117,23 @@ class InverseDynamicsNode(Node):
         self._pending = None
         self.activity = Activity(WARN_PERIOD)
         self.path = TorquePath(self.activity, self._reject, self._publish)
+        self.observer = None
+        if settings.observer_enabled:
+            self.observer = self.path.observer = ObserverPath(self._publish_observer)
         self._builder = ModelBuilder()
-        if settings.robot_description:
+        self.hot_group = MutuallyExclusiveCallbackGroup()
+        return settings
+
+    def _load_model(self, settings: settings_mod.Settings, warm: bool) -> None:
+        if settings.robot_description and warm:
             # The child parses the URDF while this process loads the compiled kernels.
             xml, kwargs = feedforward.model_arguments(settings)
             self._builder.prefetch(xml, **kwargs)
-        feedforward.warm_up()
+        if warm:
+            feedforward.warm_up()
         self._check_context()
         if settings.robot_description:
-            cfg = feedforward.load(settings, build=self._builder)
+            cfg = self._load(settings)
             self._check_context()
             if isinstance(cfg, str):
                 if cfg.startswith(feedforward.PARAMETERS_FILE):
@@ -117,7 +145,21 @@ class InverseDynamicsNode(Node):
             if problem:  # the robot and joint checks wait for the model
                 raise StartupError(f'{problem}; the node does not start')
 
-        self.hot_group = MutuallyExclusiveCallbackGroup()
+    def _load(self, settings: settings_mod.Settings, base_model=None,
+              file_parameters=None) -> Union[Config, str]:
+        """Build a configuration (feedforward.load) and check the observer settings on it."""
+        cfg = feedforward.load(settings, base_model, build=self._builder,
+                               file_parameters=file_parameters)
+        if isinstance(cfg, str) or not settings.observer_enabled:
+            return cfg
+        problem = observer_path.check(cfg)
+        if problem:
+            return problem
+        observer_path.warm_up(cfg)
+        return cfg
+
+    def _create_publishers(self) -> None:
+        settings = self._settings
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         stream = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         # The fallback executor rebuilds its wait set in Python on every turn, at a cost per
@@ -125,29 +167,44 @@ class InverseDynamicsNode(Node):
         # where an incompatible publisher is the likely mistake, and diagnostics run on a
         # thread. The inputs are taken as CDR bytes (raw) and answered with bytes.
         quiet_pub = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
-        quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
-                     'callback_group': self.hot_group, 'raw': True}
         self._pub = self.create_publisher(JointState, 'feedforward_torques', stream, **quiet_pub)
         self._cmd_pub = None
         if settings.effort_command_topic:
             self._cmd_pub = self.create_publisher(
                 Float64MultiArray, settings.effort_command_topic, stream, **quiet_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10, **quiet_pub)
-        self.create_subscription(JointState, 'joint_states', self.path.joint_state, stream,
-                                 callback_group=self.hot_group, raw=True)
-        self.create_subscription(JointTrajectory, 'desired_accelerations',
-                                 self.path.accelerations, qos, **quiet_sub)
-        self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
-                                 **quiet_sub)
-        # Following the topic is decided once: a node started with a description never
-        # switches to whatever robot_state_publisher happens to latch.
-        self._follows_topic = not settings.robot_description
-        if self._follows_topic:
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self.create_subscription(String, 'robot_description', self._on_description, latched)
-            self.get_logger().info('robot_description parameter empty: waiting for the '
-                                   'robot_description topic')
+        self._observer_pubs = {}
+        if settings.observer_enabled:
+            # A publish costs ~50 us of CPU: r and F go out only while someone subscribes.
+            for topic, kind in (('external_torques', JointState), ('collision', JointState),
+                                ('external_wrench', WrenchStamped)):
+                if topic in self.observer.listening:
+                    self.observer.listening[topic] = False
+                    events = PublisherEventCallbacks(
+                        matched=functools.partial(self._on_matched, topic),
+                        use_default_callbacks=False)
+                if topic != 'external_wrench' or settings.tip_link:
+                    self._observer_pubs[topic] = self.create_publisher(
+                        kind, topic, qos, **(quiet_pub if topic == 'collision' else
+                                             {'event_callbacks': events}))
+
+    def _on_matched(self, topic: str, info) -> None:
+        self.observer.listening[topic] = info.current_count > 0
+
+    def _create_subscriptions(self) -> list:
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        stream = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
+                     'callback_group': self.hot_group, 'raw': True}
+        return [
+            self.create_subscription(JointState, 'joint_states', self.path.joint_state, stream,
+                                     callback_group=self.hot_group, raw=True),
+            self.create_subscription(JointTrajectory, 'desired_accelerations',
+                                     self.path.accelerations, qos, **quiet_sub),
+            self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
+                                     **quiet_sub)]
+
+    def _start(self) -> None:
         self._diag_stop = threading.Event()
         self._diag_thread = threading.Thread(target=self._diagnostics_loop, daemon=True,
                                              name='invdyn_diagnostics')
@@ -179,6 +236,9 @@ class InverseDynamicsNode(Node):
         if command is not None:
             self._cmd_pub.publish(command)
 
+    def _publish_observer(self, topic: str, message: bytes) -> None:
+        self._observer_pubs[topic].publish(message)
+
     # ------------------------------------------------------------------ refusals
     def _reject(self, topic: str, key: str, detail: str, error: bool = False) -> None:
         suppressed = self.activity.refuse(f'{topic}/{key}', time.monotonic())
@@ -197,9 +257,8 @@ class InverseDynamicsNode(Node):
         cur = self.config
         if cur is not None and msg.data == cur.settings.robot_description:
             return
-        cfg = feedforward.load(dataclasses.replace(self._settings, robot_description=msg.data),
-                               build=self._builder,
-                               file_parameters=cur.file_parameters if cur else None)
+        cfg = self._load(dataclasses.replace(self._settings, robot_description=msg.data),
+                         file_parameters=cur.file_parameters if cur else None)
         if isinstance(cfg, str):
             kept = 'the running model stays' if cur else 'still no model'
             self._reject(_culprit(cfg), 'invalid', f'{cfg}; {kept}', error=True)
@@ -239,9 +298,8 @@ class InverseDynamicsNode(Node):
             same = (cur is not None and cur.settings.robot_description == xml
                     and cur.settings.use_urdf_dynamics == settings.use_urdf_dynamics)
             known = cur.file_parameters if cur is not None and not reread else None
-            cfg = feedforward.load(dataclasses.replace(settings, robot_description=xml),
-                                   cur.base_model if same else None, build=self._builder,
-                                   file_parameters=known)
+            cfg = self._load(dataclasses.replace(settings, robot_description=xml),
+                             cur.base_model if same else None, file_parameters=known)
             if isinstance(cfg, str):
                 kept = 'the running model stays' if cur else 'still no model'
                 self._reject(_culprit(cfg), 'invalid',
@@ -298,8 +356,11 @@ class InverseDynamicsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
-        status = self.activity.status(self.get_fully_qualified_name(), self.config, now)
+        name = self.get_fully_qualified_name()
+        status = self.activity.status(name, self.config, now)
         diag = DiagnosticArray(status=[status])
+        if self.observer is not None:
+            diag.status.append(observer_status(name, self.observer.report(), self.config))
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(diag)
 
@@ -320,8 +381,13 @@ def _file_problem(path: str) -> str:
     return ''
 
 
-def main(args=None) -> int:
-    """Run invdyn_node until SIGINT/SIGTERM; answer 1 if it cannot start, 2 for bad args."""
+def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:
+    """
+    Run invdyn_node until SIGINT/SIGTERM; answer 1 if it cannot start, 2 for bad args.
+
+    ``node_class()``, called once rclpy is initialised, answers the class to run (the console
+    script's :func:`invdyn_ros.node.managed.main` picks the lifecycle node with it).
+    """
     try:
         rclpy.init(args=args)
     except Exception as err:  # noqa: B902 - rcl's RCLError is not part of rclpy's API
@@ -344,7 +410,7 @@ def main(args=None) -> int:
     node = executor = None
     rc = 0
     try:
-        node = InverseDynamicsNode(freeze_gc=True)
+        node = (node_class() if node_class else InverseDynamicsNode)(freeze_gc=True)
         executor = executors.make(node, kind)
         node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()
