@@ -11,6 +11,7 @@ reported on, with `problem` saying where it stopped.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Optional
 
@@ -59,6 +60,15 @@ class CheckOptions:
     """Joint states computed at a time; any size gives the same numbers (tests use tiny ones)."""
     context: float = CONTEXT_S
     """[s] of messages held before and read after a chunk to pair and fit its samples."""
+    model_params: Optional[str] = None
+    """Model-parameters file (friction, armature, link inertials) applied to the URDF's model."""
+    use_urdf_dynamics: bool = False
+    """Take friction and armature from the URDF's <dynamics> and Drake tags (the file wins)."""
+    start: Optional[float] = None
+    """[s] from the first joint state: compare the samples at start <= t < end only (None:
+    open). Their accelerations and partners come from the messages around them as for the
+    whole bag, so a window's numbers are the whole-bag ones restricted to it."""
+    end: Optional[float] = None
 
 
 def _robot_xml(args, reader: BagReader) -> tuple[str, str]:
@@ -105,6 +115,7 @@ def check(args: CheckOptions) -> CheckResult:
     if args.output and Path(args.output).resolve() in (Path(args.bag).resolve(),
                                                        Path(args.bag).resolve().parent):
         raise BagError(f'--output {args.output} would overwrite the bag being read')
+    validate_window(args)
     with BagReader(args.bag) as reader:
         plan = _plan(args, reader)
         while True:  # at most once per topic whose stamps turn out unset: see stream.Restart
@@ -165,5 +176,39 @@ def _plan(args: CheckOptions, reader: BagReader) -> Plan:
                                             strict_inertia=args.strict_inertia)
     except InvdynError as err:
         raise BagError(f'robot description from {xml_source}: {err}') from None
+    model = _with_parameters(args, model, xml, xml_source)
     return Plan(args, model, js_topic, args.accel_topic if use_topic else None, wrench,
                 ref_topic)
+
+
+def validate_window(args: CheckOptions) -> None:
+    """Refuse a window that cannot hold a sample: BagError naming --start/--end."""
+    for name in ('start', 'end'):
+        value = getattr(args, name)
+        if value is not None and not math.isfinite(value):
+            raise BagError(f'--{name} must be a finite number of seconds, got {value}')
+    if args.start is not None and args.end is not None and args.end <= args.start:
+        raise BagError(f'--end {args.end:g} must be after --start {args.start:g}')
+
+
+def load_parameters(path: str):
+    """Read a model-parameters file; raise ParametersError naming the file, item and field."""
+    from invdyn_ros.description.parameters import ModelParameters
+    return ModelParameters.from_yaml(path)
+
+
+def _with_parameters(args: CheckOptions, model, xml, xml_source: str):
+    """Apply --model-params (over the URDF's dynamics with --use-urdf-dynamics) to `model`."""
+    from invdyn_ros.description.parameters import from_urdf
+    try:
+        urdf = from_urdf(xml, xml_source) if args.use_urdf_dynamics else None
+        if not args.model_params:
+            return model.with_parameters(urdf) if urdf is not None else model
+        params = load_parameters(args.model_params)
+        model.with_parameters(params)  # the file alone: its robot and joints checked
+        return model.with_parameters(urdf.merged(params) if urdf is not None else params)
+    except InvdynError as err:  # ParametersError: names the file (or URDF), joint and field
+        where = f'--model-params {args.model_params}' if args.model_params else xml_source
+        text = str(err)
+        raise BagError(text if args.model_params and args.model_params in text
+                       else f'{where}: {text}') from None

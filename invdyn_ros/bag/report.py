@@ -89,6 +89,8 @@ def to_json(result: CheckResult) -> dict:
         'notes': list(result.notes),
         'warnings': list(result.warnings),
         'truncated': result.problem,
+        'model_parameters': result.model_parameters,
+        'window': list(result.window) if result.window is not None else None,
     }
 
 

@@ -42,6 +42,10 @@ class CheckResult:
     """Log (receive) time of the bag's first message [ns since the epoch]."""
     shown: Optional[dict[str, np.ndarray]] = None
     """Every k-th compared sample for plots: time (M,) [s], computed, reference (M, n)."""
+    model_parameters: Optional[str] = None
+    """The model-parameters file applied (--model-params), or None."""
+    window: Optional[tuple] = None
+    """(first, last) compared sample time [s from the first joint state]: what was checked."""
 
     @property
     def samples(self) -> int:

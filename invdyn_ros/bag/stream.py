@@ -40,6 +40,8 @@ MIN_POINTS = 5
 """The velocity fit's smallest window (as `estimate_acceleration`'s default)."""
 PROGRESS_MIN_MESSAGES = 20000
 """Bags with fewer messages than this finish too fast for a progress bar to help."""
+EMPTY_WINDOW = 'holds no joint state'
+"""The end of the error of a --start/--end window without samples (a time range's task may)."""
 PLOT_POINTS = 20000
 """At most this many compared samples are kept for --plot (every k-th one)."""
 
@@ -140,12 +142,18 @@ class Pass:
         self.stride = max(1, total // PLOT_POINTS)
         self.shown: list = []
         self.kept: Optional[list] = [] if args.keep_samples else None
+        # --start/--end [s]: compared samples start <= t < end; the pass may begin reading just
+        # before the window (`_seek`) and stop after it (`finished`), never with --output.
+        self.start = getattr(args, 'start', None)
+        self.end = getattr(args, 'end', None)
+        self.first_js: Optional[tuple] = None  # (stamp, log) [ns] of the first joint state
+        self.finished = False
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
         """Read the bag once, computing chunk by chunk; raise BagError or Restart."""
         reader, plan = self.reader, self.plan
-        stream = reader.messages()
+        stream = reader.messages(start_ns=self._seek())
         if reader.message_count >= PROGRESS_MIN_MESSAGES and sys.stdout.isatty():
             from tqdm import tqdm
             stream = tqdm(stream, total=reader.message_count, unit='msg', desc='reading',
@@ -174,11 +182,39 @@ class Pass:
                 if since >= every:
                     self._advance(log, final=False)
                     since = 0
+                    if self.finished:
+                        break
             self._advance(log, final=True)
         finally:
             if gc_was_enabled:
                 gc.enable()
         return self._result()
+
+    def _seek(self) -> Optional[int]:
+        """
+        Return the log time [ns] to start reading at for --start (None: the bag's start).
+
+        The window's times count from the first joint state, read on its own first. Reading
+        starts two contexts before the window's first joint state would be logged (log and
+        header times of one message differ by far less than a context), so every fit window
+        and partner of the window's samples is read as in a whole-bag pass.
+        """
+        js = self.plan.joint_topic
+        if self.output is not None or self.start is None:
+            return None
+        found = self.reader.messages([js])
+        first = next(found, None)
+        found.close()
+        if first is None:
+            return None
+        _, log, raw = first
+        stamp = self.reader.deserialize(raw, js).header.stamp
+        stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        self.first_js = (stamp_ns, int(log))
+        if stamp_ns <= 0:  # one unset stamp: the joint states pair by receive time
+            self.plan.by_stamp[js] = False
+        seek = int(log) + int(self.start * 1e9) - 2 * self.context_ns
+        return seek if seek > int(log) else None
 
     def _decode(self) -> None:
         """Decode the pending messages of each topic into its held rows."""
@@ -281,13 +317,25 @@ class Pass:
         js_stamped = plan.by_stamp[plan.joint_topic]
         base = stamp if js_stamped else log
         if self.t0 is None:
-            self.t0 = int(base[0])
+            self.t0 = int(base[0]) if self.first_js is None else \
+                self.first_js[0 if js_stamped else 1]
+        time = (base - self.t0) * 1e-9
+        inside = np.ones(b - a, dtype=bool)
+        if self.start is not None:
+            inside &= time >= self.start
+        if self.end is not None:
+            inside &= time < self.end
+            # Chunks come in log order; stamps further out of order than a context are not met.
+            if self.output is None and time.min() > self.end + self.context_ns * 1e-9:
+                self.finished = True
+        if not inside.any():
+            return
         if plan.accel_topic:
             acc_rows, fresh = self._partner(plan.accel_topic, stamp, log, exact=True,
-                                            timeout=args.accel_timeout)
+                                            timeout=args.accel_timeout, inside=inside)
             acc = self.rows[plan.accel_topic].take('acceleration', acc_rows)
             accel = np.where(fresh[:, None], acc, 0.0)
-            self.counts['accel_stale'] += int(np.sum(~fresh))
+            self.counts['accel_stale'] += int(np.sum(~fresh & inside))
         else:
             accel = self._estimate(i0, i1)
         wrench = None
@@ -297,7 +345,7 @@ class Pass:
             held = self.rows[plan.wrench_topic]
             wrench = np.where(fresh[:, None], held.take('wrench', w_rows), 0.0)
             frames = held.take('frame', w_rows)
-            self.counts['wrench_stale'] += int(np.sum(~fresh))
+            self.counts['wrench_stale'] += int(np.sum(~fresh & inside))
             for frame in set(frames) - {'', model.tip_link}:
                 rows = np.flatnonzero((frames == frame) & fresh)
                 try:
@@ -310,9 +358,9 @@ class Pass:
         except InvdynError as err:
             raise BagError(f'{self.where}: {err}') from None
         reference, compared = self._reference(i0, i1, stamp, log)
-        time = (base - self.t0) * 1e-9
-        self.counts['states'] += b - a
-        self.counts['skipped'] += int(np.sum(~compared))
+        self.counts['states'] += int(np.sum(inside))
+        self.counts['skipped'] += int(np.sum(~compared & inside))
+        compared = compared & inside
         rows = np.flatnonzero(compared)
         done = self.summary.count
         self.summary = self.summary.merge(Summary.of(time[rows], computed[rows],
@@ -323,16 +371,20 @@ class Pass:
             self.kept.append((stamp, log, computed, q, v, accel, wrench, compared, reference,
                               time))
         if self.output is not None:
-            ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1))
+            ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1) & inside)
             cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
             self.output.computed(log[ok], cdrs)
 
-    def _partner(self, topic: str, stamp, log, exact: bool, timeout: float) -> tuple:
+    def _partner(self, topic: str, stamp, log, exact: bool, timeout: float,
+                 inside=None) -> tuple:
         """Pair joint states with the held rows of `topic`: (row indices, fresh mask)."""
         held = self.rows[topic]
         by_stamp = self.plan.by_stamp[topic] and self.plan.by_stamp[self.plan.joint_topic]
         idx, age, fallback = align.pair_rows(held.stamp, held.log, stamp, log, exact, by_stamp)
         if exact:
+            if inside is not None and not inside.all():  # counted on the window's samples
+                fallback = align.pair_rows(held.stamp, held.log, stamp[inside], log[inside],
+                                           exact, by_stamp)[2]
             self.counts['accel_by_log'] += fallback
         fresh = (idx >= 0) & (age <= timeout * 1e9)
         return np.maximum(idx, 0), fresh
@@ -398,6 +450,9 @@ class Pass:
                          f'last {args.wrench_timeout:g} s)')
         ref_source = ('none' if not args.compare else plan.reference_topic
                       or f'{plan.joint_topic} effort')
+        if not total and (self.start is not None or self.end is not None):
+            raise BagError(f'{self.where}: the window --start {self.start} --end {self.end} '
+                           f'[s from the first joint state] {EMPTY_WINDOW}')
         if not self.summary.count:
             raise BagError(f'{self.where}: none of the {total} joint states has a reference '
                            f'({ref_source})')
@@ -411,6 +466,8 @@ class Pass:
             'problem': self.reader.problem, 'notes': tuple(notes),
             'warnings': plan.model.warnings, 'summary': self.summary,
             'start_ns': self.reader.start_ns,
+            'model_parameters': getattr(args, 'model_params', None),
+            'window': (self.summary.t_min, self.summary.t_max),
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))

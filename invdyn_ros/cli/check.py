@@ -83,6 +83,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--ray', metavar='ADDRESS',
                    help='check the bags as tasks on the Ray cluster at ADDRESS (or auto); '
                    'needs pip install "invdyn_ros[ray]"')
+    p.add_argument('--model-params', metavar='FILE',
+                   help='model-parameters YAML (joint friction, armature, link inertials) '
+                   'added to the URDF model, as invdyn_node’s model_parameters_file')
+    p.add_argument('--use-urdf-dynamics', action='store_true',
+                   help='take friction from the URDF’s <dynamics damping friction> and armature '
+                   'from Drake’s rotor tags (a --model-params file overrides them per joint)')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='check only joint states from S s after the first one (default: all)')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='check only joint states before S s after the first one')
     p.add_argument('--chunk', type=_positive, default=CHUNK, metavar='N',
                    help='joint states computed at a time (memory, not results; default '
                    '%(default)s)')
@@ -108,6 +118,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'invdyn_check: --ray needs Ray, an optional extra: {fleet.RAY_HINT}',
                   file=sys.stderr)
             return 2
+    usage = _usage_error(args)
+    if usage:
+        print(f'invdyn_check: {usage}', file=sys.stderr)
+        return 2
     bags, single = fleet.expand(args.bags)
     if args.plot and not single:
         try:
@@ -135,6 +149,22 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if not args.json:
             print(f'trend: {args.trend}')
     return status
+
+
+def _usage_error(args) -> Optional[str]:
+    """Return why the window or the parameters file cannot be used (None: they can)."""
+    from invdyn_ros.bag.check import load_parameters, validate_window
+    from invdyn_ros.errors import BagError, ParametersError
+    try:
+        validate_window(options(args))
+    except BagError as err:
+        return str(err)
+    if args.model_params:
+        try:
+            load_parameters(args.model_params)
+        except ParametersError as err:
+            return f'--model-params: {err}'
+    return None
 
 
 def _single(item: dict, args) -> int:

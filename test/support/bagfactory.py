@@ -157,20 +157,23 @@ def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
              urdf: Optional[str] = None, storage: str = 'mcap', effort: bool = True,
              accel: bool = True, wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
              reference_topic: Optional[str] = None, names: Optional[Sequence[str]] = None,
-             noise: float = 0.0, accel_type: str = 'trajectory') -> Path:
+             noise: float = 0.0, accel_type: str = 'trajectory',
+             tau: Optional[np.ndarray] = None) -> Path:
     """
     Write a bag of `traj` for `model`: effort/reference = Pinocchio's torques for them.
 
     The torques come from `urdf` (default `xml`, the text put on /robot_description) through
     tools/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
     invdyn_node takes them (`accel_type` 'trajectory': a one-point JointTrajectory) or as a
-    JointState with the accelerations in `position` ('joint_state').
+    JointState with the accelerations in `position` ('joint_state'). `tau` (N, n) replaces the
+    torques (an oracle with more terms than Pinocchio's rigid body, e.g. friction).
     """
     maker = BagMaker(path, storage)
     names = list(names or model.joint_names)
     if (urdf or xml) is None:
         raise ValueError('make_bag needs the URDF text (xml or urdf) for the reference torques')
-    tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
+    if tau is None:
+        tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
     rng = np.random.default_rng(5)
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)
     if xml is not None:
