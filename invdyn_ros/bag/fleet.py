@@ -98,12 +98,14 @@ def start_time(ns: Optional[int]) -> Optional[str]:
     return when.strftime('%Y-%m-%dT%H:%M:%S.') + f'{when.microsecond // 1000:03d}Z'
 
 
-def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> dict:
+def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
+               summary: bool = False) -> dict:
     """
     Check one bag (the per-bag task, local or on Ray); return its JSON object.
 
     Today's keys plus `start_time` and `error` (None); a bag that cannot be checked gives
-    {bag, start_time: None, error: reason}. `plot`: write the bag's PNG there.
+    {bag, start_time: None, error: reason}. `plot`: write the bag's PNG there. `summary`: add
+    the statistics' moments (a time range's task, merged by `ranges.merge`).
     """
     from invdyn_ros.bag import report
     try:
@@ -123,13 +125,17 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> d
         out = report.to_json(result)
         out['start_time'] = start_time(result.start_ns)
         out['error'] = None
+        if summary:
+            from invdyn_ros.bag.ranges import summary_dict, SUMMARY_KEY
+            out[SUMMARY_KEY] = summary_dict(result.summary)
         return out
     # Messages name the bag already, but an --output or --plot path or a crash may not.
     return {'bag': bag, 'start_time': None,
             'error': error if str(Path(bag)) in error else f'bag {bag}: {error}'}
 
 
-def worker_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -> dict:
+def worker_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
+                  summary: bool = False) -> dict:
     """
     Run `bag_report` as one of many workers: on one thread.
 
@@ -138,7 +144,7 @@ def worker_report(bag: str, options: CheckOptions, plot: Optional[str] = None) -
     """
     import numba
     numba.set_num_threads(1)
-    return bag_report(bag, options, plot)
+    return bag_report(bag, options, plot, summary)
 
 
 def per_bag_paths(bags: Sequence[str], folder: Optional[str], suffix: str) -> list:

@@ -427,6 +427,9 @@ class Pass:
         plan, args, counts = self.plan, self.plan.args, self.counts
         total = counts['states']
         notes = []
+        if not total and (self.start is not None or self.end is not None):
+            raise BagError(f'{self.where}: the window --start {self.start} --end {self.end} '
+                           f'[s from the first joint state] {EMPTY_WINDOW}')
         if plan.accel_topic:
             how = align.pairing(True, plan.by_stamp[plan.accel_topic]
                                 and plan.by_stamp[plan.joint_topic], counts['accel_by_log'])
@@ -450,9 +453,6 @@ class Pass:
                          f'last {args.wrench_timeout:g} s)')
         ref_source = ('none' if not args.compare else plan.reference_topic
                       or f'{plan.joint_topic} effort')
-        if not total and (self.start is not None or self.end is not None):
-            raise BagError(f'{self.where}: the window --start {self.start} --end {self.end} '
-                           f'[s from the first joint state] {EMPTY_WINDOW}')
         if not self.summary.count:
             raise BagError(f'{self.where}: none of the {total} joint states has a reference '
                            f'({ref_source})')

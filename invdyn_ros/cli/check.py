@@ -93,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='check only joint states from S s after the first one (default: all)')
     p.add_argument('--end', type=float, metavar='S',
                    help='check only joint states before S s after the first one')
+    p.add_argument('--range-seconds', type=float, metavar='S',
+                   help='check a bag longer than S s as tasks of S s windows (--jobs, --ray), '
+                   'merged into its one report (default: one task per bag)')
     p.add_argument('--chunk', type=_positive, default=CHUNK, metavar='N',
                    help='joint states computed at a time (memory, not results; default '
                    '%(default)s)')
@@ -130,14 +133,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'invdyn_check: --plot {args.plot}: {err}', file=sys.stderr)
             return 2
     work = fleet.tasks(bags, options(args, bags[0]), args.plot, single)
+    from invdyn_ros.bag import ranges
+    work, groups = ranges.split(work, args.range_seconds)
     try:
         if args.ray is not None:
             items = fleet.run_ray(work, args.ray)
         else:
-            items = fleet.run_local(work, 1 if single else args.jobs)
+            items = fleet.run_local(work, 1 if single and len(work) == 1 else args.jobs)
     except fleet.BagError as err:
         print(f'invdyn_check: {err}', file=sys.stderr)
         return 2
+    items = ranges.merge(items, groups)
     status = _single(items[0], args) if single else _many(items, args)
     if args.trend:
         from invdyn_ros.bag import fleet_report
@@ -159,6 +165,8 @@ def _usage_error(args) -> Optional[str]:
         validate_window(options(args))
     except BagError as err:
         return str(err)
+    if args.range_seconds is not None and not args.range_seconds > 0:
+        return f'--range-seconds must be > 0, got {args.range_seconds}'
     if args.model_params:
         try:
             load_parameters(args.model_params)
