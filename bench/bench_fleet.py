@@ -8,8 +8,8 @@ issue's measurement. Wall time: 8 bags of 60 s checked by fresh `invdyn_check DI
 processes with --jobs 1, --jobs 2, and --ray on a local Ray cluster of 2 workers (loopback
 only, in a network namespace of its own; the cluster's start is not counted). Peak RSS: one
 `invdyn_check BAG --json` process per bag of 60, 240 and 960 s (and 3600 s with --hour), beside
-the floor: a process that imports the same and computes one sample. And one 240 s bag unsplit
-on --jobs 1 against --range-seconds 60 (4 time-range tasks) on --jobs 2.
+the floor: a process that imports the same and computes one sample. And the 960 s bag unsplit
+on --jobs 1 against --range-seconds 240 (4 time-range tasks) on --jobs 2.
 """
 import argparse
 import json
@@ -104,14 +104,6 @@ def main() -> None:
                   f'127.0.0.1{"" if ray_local.loopback_only() else ", own netns"}; its start '
                   'not counted)')
         shutil.rmtree(fleet)
-        one = Path(tmp) / 'split'
-        make(one / 'long240', model, xml, 240.0)
-        whole = wall(CHECK + [str(one), '--json', '--jobs', '1'])
-        split = wall(CHECK + [str(one), '--json', '--jobs', '2', '--range-seconds', '60'])
-        print(f'  one 240 s bag, --jobs 1:                       {whole:7.2f} s\n'
-              f'  the same, --jobs 2 --range-seconds 60 (4 tasks): {split:7.2f} s   '
-              f'ratio: {split / whole:.2f}')
-        shutil.rmtree(one)
         floor, _ = peak_mb([sys.executable, '-c', FLOOR, str(xml_path)])
         print(f'  peak RSS, one bag per process (floor: imports + one sample = {floor:.0f} MB)')
         for seconds in (60, 240, 960) + ((3600,) if opts.hour else ()):
@@ -120,6 +112,16 @@ def main() -> None:
             mb, took = peak_mb([sys.executable, '-c', RSS, str(bag), '--json'])
             print(f'    {seconds:5d} s bag ({size:6.0f} MB MCAP): {mb:6.0f} MB peak RSS, '
                   f'{mb - floor:5.0f} MB above the floor, {took:6.1f} s')
+            if seconds == 960:  # the same bag as 4 time-range tasks on 2 processes
+                folder = Path(tmp) / 'split'
+                folder.mkdir()
+                bag.rename(folder / bag.name)
+                whole = wall(CHECK + [str(folder), '--json', '--jobs', '1'])
+                split = wall(CHECK + [str(folder), '--json', '--jobs', '2',
+                                      '--range-seconds', '240'])
+                print(f'      the 960 s bag, --jobs 1: {whole:6.1f} s; --jobs 2 --range-seconds '
+                      f'240 (4 tasks): {split:6.1f} s, ratio {split / whole:.2f}')
+                bag = folder
             shutil.rmtree(bag)
 
 

@@ -4,8 +4,9 @@ The README's fleet example: ten nights of one arm's logs, one of them corrupt, c
 
 Bags come from the fleet tests' generator (test/support/bagfactory.nightly_bag): the same 5 s
 test motion of arm7 at 500 Hz each night, efforts from Pinocchio plus a viscous friction on
-joint2 that grows by 0.5 N m s/rad a night. Writes out/fleet_example/logs/, prints the summary
-table and writes docs/fleet_trend.png. Usage: `python -m tools.fleet_example`.
+joint2 that grows by 0.5 N m s/rad a night and a Coulomb friction on joint4 that grows by 0.3 N m
+a night. Writes out/fleet_example/logs/, prints the summary table and writes docs/fleet_trend.png
+with each bag's identified friction (--trend-identify). Usage: `python -m tools.fleet_example`.
 """
 from pathlib import Path
 import shutil
@@ -27,14 +28,14 @@ def main() -> int:
     shutil.rmtree(logs, ignore_errors=True)
     for night in range(10):
         nightly_bag(logs / f'arm7_night{night:02d}', model, xml, night, seconds=5.0,
-                    friction=0.5)
+                    friction=0.5, coulomb=0.3)
     broken = logs / 'arm7_night10'
     shutil.copytree(logs / 'arm7_night09', broken)
     mcap = broken / 'arm7_night09.mcap'
     mcap.write_bytes(mcap.read_bytes()[:4000])  # cut short before the first joint state
     (ROOT / 'docs').mkdir(exist_ok=True)
     return check_main([str(logs.relative_to(ROOT)), '--jobs', '2', '--trend',
-                       str(Path('docs') / 'fleet_trend.png')])
+                       str(Path('docs') / 'fleet_trend.png'), '--trend-identify'])
 
 
 if __name__ == '__main__':

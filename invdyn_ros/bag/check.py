@@ -69,6 +69,8 @@ class CheckOptions:
     open). Their accelerations and partners come from the messages around them as for the
     whole bag, so a window's numbers are the whole-bag ones restricted to it."""
     end: Optional[float] = None
+    identify_friction: bool = False
+    """Many bags (fleet tasks): also identify each bag's joint friction (--trend-identify)."""
 
 
 def _robot_xml(args, reader: BagReader) -> tuple[str, str]:

@@ -103,7 +103,9 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
     """
     Check one bag (the per-bag task, local or on Ray); return its JSON object.
 
-    Today's keys plus `start_time` and `error` (None); a bag that cannot be checked gives
+    Today's keys plus `start_time`, `error` (None), and `friction` and `friction_source`
+    (`fleet_friction.friction_of`: None without --model-params or --trend-identify); a bag that
+    cannot be checked gives
     {bag, start_time: None, error: reason}. `plot`: write the bag's PNG there. `summary`: add
     the statistics' moments (a time range's task, merged by `ranges.merge`).
     """
@@ -112,6 +114,8 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
         with warnings.catch_warnings():  # the report lists them (`warning:` lines, JSON)
             warnings.simplefilter('ignore', URDFWarning)
             result = check(replace(options, bag=bag))
+            from invdyn_ros.bag.fleet_friction import friction_of
+            friction = friction_of(replace(options, bag=bag), result.joint_names)
         if plot:
             try:
                 report.plot(result, plot)
@@ -125,6 +129,8 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
         out = report.to_json(result)
         out['start_time'] = start_time(result.start_ns)
         out['error'] = None
+        out['friction'], out['friction_source'] = friction[:2]
+        out['notes'] += friction[2]
         if summary:
             from invdyn_ros.bag.ranges import summary_dict, SUMMARY_KEY
             out[SUMMARY_KEY] = summary_dict(result.summary)

@@ -85,16 +85,22 @@ def trend(items: Sequence[dict], path: str) -> int:
     """
     Write a PNG of each joint's RMS residual over the bags' start times; return the points.
 
+    When the reports carry friction (`friction`: --model-params or --trend-identify), a second
+    column plots each joint's coulomb [N m | N] and viscous [N m s/rad | N s/m] per bag.
     Bags without a start time or that failed are left out.
     """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
 
-    points = sorted((datetime.fromisoformat(i['start_time'].replace('Z', '+00:00')), i)
-                    for i in items if not i['error'] and i['start_time'])
+    points = sorted(((datetime.fromisoformat(i['start_time'].replace('Z', '+00:00')), i)
+                     for i in items if not i['error'] and i['start_time']),
+                    key=lambda point: point[0])
     names = joint_columns(items)
-    fig, axes = plt.subplots(max(1, len(names)), 1, figsize=(10, 1.6 * max(1, len(names)) + 1),
+    friction = any(i.get('friction') for _, i in points)
+    rows = max(1, len(names))
+    fig, axes = plt.subplots(rows, 2 if friction else 1,
+                             figsize=(15 if friction else 10, 1.6 * rows + 1),
                              sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], names):
         when = [t for t, i in points if name in i['joint_names']]
@@ -108,7 +114,18 @@ def trend(items: Sequence[dict], path: str) -> int:
                     or 1.0)
         ax.ticklabel_format(axis='y', style='sci', scilimits=(-3, 3), useOffset=False)
         ax.grid(True, color='0.9')
-    axes[-1, 0].set_xlabel('bag start time (UTC)')
+    if friction:
+        # One scale for every joint's coulomb, one for viscous: a joint without friction looks
+        # flat at zero instead of its round-off filling the axis.
+        tops = [max([f[k] for _, i in points for f in (i.get('friction') or {}).values()]
+                    + [0.0]) * 1.15 or 1.0 for k in ('coulomb', 'viscous')]
+        for row, (ax, name) in enumerate(zip(axes[:, 1], names)):
+            _friction_axes(ax, name, points, tops, legend=row == 0)
+        axes[0, 0].set_title('RMS residual [N m | N]', fontsize=9)
+        axes[0, 1].set_title('friction per bag: coulomb (left axis, N m | N), viscous (right, '
+                             'N m s/rad | N s/m)', fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel('bag start time (UTC)')
     fig.autofmt_xdate()
     fig.suptitle(f'invdyn_check: RMS residual per joint over {len(points)} bags (N m / N)',
                  fontsize=10)
@@ -116,3 +133,21 @@ def trend(items: Sequence[dict], path: str) -> int:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return len(points)
+
+
+def _friction_axes(ax, name: str, points, tops, legend: bool) -> None:
+    """Plot one joint's coulomb and viscous friction over the bags that have them."""
+    have = [(t, i['friction'][name]) for t, i in points
+            if i.get('friction') and name in i['friction']]
+    when = [t for t, _ in have]
+    coulomb = [f['coulomb'] for _, f in have]
+    viscous = [f['viscous'] for _, f in have]
+    ax.plot(when, coulomb, 'o-', color='tab:blue', lw=1.0, ms=3, label='coulomb')
+    ax.set_ylim(bottom=0.0, top=tops[0])
+    ax.set_ylabel(name, fontsize=8)
+    ax.grid(True, color='0.9')
+    twin = ax.twinx()
+    twin.plot(when, viscous, 's--', color='tab:green', lw=1.0, ms=3, label='viscous')
+    twin.set_ylim(bottom=0.0, top=tops[1])
+    if legend:
+        ax.legend(handles=ax.lines + twin.lines, loc='upper left', fontsize=7)

@@ -53,12 +53,12 @@ def split(work: Sequence[tuple], seconds: Optional[float]) -> tuple[list, list]:
     """
     Split each (bag, options, plot) task of `fleet.tasks` into its windows' tasks.
 
-    Returns (tasks, group sizes in task order). A task that writes a plot or an output bag is
-    not split (both need the whole bag in one pass).
+    Returns (tasks, group sizes in task order). A task that writes a plot or an output bag, or
+    identifies the bag's friction, is not split (each needs the whole bag in one task).
     """
     tasks, groups = [], []
     for bag, options, plot in work:
-        if not seconds or plot or options.output:
+        if not seconds or plot or options.output or options.identify_friction:
             tasks.append((bag, options, plot))
             groups.append(1)
             continue

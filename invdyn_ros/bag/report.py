@@ -48,6 +48,8 @@ def table_of(report: dict) -> str:
         f'  accelerations: {report["acceleration"]}',
         f'  reference:     {report["reference"]}',
     ]
+    if report.get('model_parameters'):
+        lines.append(f'  parameters:    {report["model_parameters"]}')
     lines += [f'  note: {n}' for n in report['notes']]
     lines += [f'  warning: {w}' for w in report.get('warnings', ())]
     lines.append(f'{"joint":<{width}}  {"rms_error":>11}  {"max_abs_error":>13}  '

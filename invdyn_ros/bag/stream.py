@@ -208,7 +208,10 @@ class Pass:
         if first is None:
             return None
         _, log, raw = first
-        stamp = self.reader.deserialize(raw, js).header.stamp
+        try:
+            stamp = self.reader.deserialize(raw, js).header.stamp
+        except Exception:  # noqa: B902 - a bad first message: read from the start, which names it
+            return None
         stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
         self.first_js = (stamp_ns, int(log))
         if stamp_ns <= 0:  # one unset stamp: the joint states pair by receive time

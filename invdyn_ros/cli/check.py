@@ -77,6 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
                    '(many bags: a directory, a bag per bag)')
     p.add_argument('--trend', metavar='FILE.png',
                    help='plot each joint’s RMS residual over the bags’ start times')
+    p.add_argument('--trend-identify', dest='identify_friction', action='store_true',
+                   help='identify each bag’s joint friction (invdyn_identify --identify '
+                   'friction, in the --start/--end window) for the trend and the JSON')
     p.add_argument('--jobs', type=_positive, default=os.cpu_count() or 1, metavar='N',
                    help='check N bags at a time on local processes (default: the CPU count, '
                    '%(default)s)')

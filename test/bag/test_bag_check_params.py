@@ -82,6 +82,8 @@ def test_parameters_file_gives_the_oracles_torques(tmp_path, capsys, arm, traj):
     assert rc == 0, err
     assert max(report['max_abs_error']) < 1e-9, report['max_abs_error']
     assert report['model_parameters'] == str(params)
+    assert main([str(tmp_path / 'bag'), '--model-params', str(params)]) == 0
+    assert f'  parameters:    {params}\n' in capsys.readouterr().out
     rc, plain, err = run_json(capsys, tmp_path / 'bag')
     assert rc == 0, err
     assert plain['model_parameters'] is None
@@ -208,3 +210,24 @@ def test_identified_file_lowers_the_residual_on_a_bag_the_fit_never_saw(tmp_path
     ratio = np.array(after['rms_error']) / np.array(before['rms_error'])
     assert np.all(ratio < 0.5), ratio  # friction dominates the URDF model's residual here
     assert after['model_parameters'] == str(params)
+
+
+@PIN3
+def test_link_inertials_of_the_file_replace_the_urdfs(tmp_path, capsys, arm, traj):
+    """A file's `links:` entry is the oracle's URDF with that <inertial> rewritten."""
+    old = re.search(r'<link name="link3">\s*<inertial>.*?</inertial>', ARM, re.S).group(0)
+    new = ('<link name="link3"><inertial><origin xyz="0.01 0.05 -0.08" rpy="0 0 0"/>'
+           '<mass value="4.1"/><inertia ixx="0.05" ixy="-0.002" ixz="-0.01" iyy="0.04" '
+           'iyz="-0.01" izz="0.02"/></inertial>')
+    heavier = ARM.replace(old, new)
+    assert heavier != ARM
+    tau = oracle(heavier, arm, traj)
+    make_bag(tmp_path / 'bag', arm, traj, xml=ARM, tau=tau)
+    params = write_params(tmp_path / 'p.yaml')
+    data = ModelParameters.from_yaml(params).to_dict()
+    data['links'] = {'link3': {'mass': 4.1, 'com': [0.01, 0.05, -0.08],
+                               'inertia': [0.05, -0.002, -0.01, 0.04, -0.01, 0.02]}}
+    ModelParameters.from_dict(data).to_yaml(params)
+    rc, report, err = run_json(capsys, tmp_path / 'bag', '--model-params', params)
+    assert rc == 0, err
+    assert max(report['max_abs_error']) < 1e-9, report['max_abs_error']

@@ -242,14 +242,15 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
 
 
 def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0,
-                rate: float = 500.0, friction: float = 0.0) -> Path:
+                rate: float = 500.0, friction: float = 0.0, coulomb: float = 0.0) -> Path:
     """
     Write one night of a robot's log: `seconds` of joint states with effort at `rate` [Hz].
 
     It starts `night` days after BagMaker.T0 and runs the same test motion every night (only the
     stamps' jitter differs). The efforts are Pinocchio's torques plus a viscous friction on the
     second joint that grows by `friction` [N m s/rad] a night: what a model-health check over a
-    fleet's logs should see drift.
+    fleet's logs should see drift. `coulomb` [N m]: a Coulomb friction on the fourth joint,
+    coulomb · night · tanh(v / 0.02), drifting too.
     """
     count = int(round(seconds * rate))
     times = (np.arange(count) + 0.2 * (np.random.default_rng(night).random(count) - 0.5)) / rate
@@ -258,5 +259,6 @@ def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0
                       times=times)
     tau = oracle_torques(xml, model, traj)
     tau[:, 1] += friction * night * traj.v[:, 1]
+    tau[:, 3] += coulomb * night * np.tanh(traj.v[:, 3] / 0.02)
     return fast_joint_state_bag(path, model, traj, xml=xml, tau=tau,
                                 start_ns=BagMaker.T0 + night * 86400 * 10 ** 9)
