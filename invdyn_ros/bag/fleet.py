@@ -103,11 +103,10 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
     """
     Check one bag (the per-bag task, local or on Ray); return its JSON object.
 
-    Today's keys plus `start_time`, `error` (None), and `friction` and `friction_source`
+    Today's keys plus `start_time`, `error` (None), `friction` and `friction_source`
     (`fleet_friction.friction_of`: None without --model-params or --trend-identify); a bag that
-    cannot be checked gives
-    {bag, start_time: None, error: reason}. `plot`: write the bag's PNG there. `summary`: add
-    the statistics' moments (a time range's task, merged by `ranges.merge`).
+    cannot be checked gives {bag, start_time: None, error: reason}. `plot`: write the bag's PNG
+    there. `summary`: add the statistics' moments (a time range's task, for `ranges.merge`).
     """
     from invdyn_ros.bag import report
     try:

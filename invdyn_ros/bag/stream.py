@@ -142,18 +142,18 @@ class Pass:
         self.stride = max(1, total // PLOT_POINTS)
         self.shown: list = []
         self.kept: Optional[list] = [] if args.keep_samples else None
-        # --start/--end [s]: compared samples start <= t < end; the pass may begin reading just
-        # before the window (`_seek`) and stop after it (`finished`), never with --output.
+        # --start/--end [s]: compared samples start <= t < end; without --output the pass
+        # reads from just before the window to just after it (`_bounds`).
         self.start = getattr(args, 'start', None)
         self.end = getattr(args, 'end', None)
         self.first_js: Optional[tuple] = None  # (stamp, log) [ns] of the first joint state
-        self.finished = False
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
         """Read the bag once, computing chunk by chunk; raise BagError or Restart."""
         reader, plan = self.reader, self.plan
-        stream = reader.messages(start_ns=self._seek())
+        seek, stop = self._bounds()
+        stream = reader.messages(start_ns=seek)
         if reader.message_count >= PROGRESS_MIN_MESSAGES and sys.stdout.isatty():
             from tqdm import tqdm
             stream = tqdm(stream, total=reader.message_count, unit='msg', desc='reading',
@@ -171,6 +171,8 @@ class Pass:
         gc.disable()
         try:
             for topic, log, raw in stream:
+                if stop is not None and log > stop:
+                    break
                 if queue is not None:
                     queue((topic, log, raw))
                 bucket = pending.get(topic)
@@ -182,42 +184,45 @@ class Pass:
                 if since >= every:
                     self._advance(log, final=False)
                     since = 0
-                    if self.finished:
-                        break
             self._advance(log, final=True)
         finally:
             if gc_was_enabled:
                 gc.enable()
         return self._result()
 
-    def _seek(self) -> Optional[int]:
+    def _bounds(self) -> tuple[Optional[int], Optional[int]]:
         """
-        Return the log time [ns] to start reading at for --start (None: the bag's start).
+        Return the log times [ns] to read from and to for --start/--end (None: the bag's ends).
 
         The window's times count from the first joint state, read on its own first. Reading
-        starts two contexts before the window's first joint state would be logged (log and
-        header times of one message differ by far less than a context), so every fit window
-        and partner of the window's samples is read as in a whole-bag pass.
+        starts 1.5 contexts before the window's first joint state would be logged and stops 1.5
+        contexts after its last one (the 0.5 covers log and header times of messages differing
+        by other amounts than the first one's, far less in real bags), so every fit window and
+        partner of the window's samples is read as in a whole-bag pass: a partner further away
+        than a context is not taken in a whole-bag pass either, nor older than its timeout.
         """
         js = self.plan.joint_topic
-        if self.output is not None or self.start is None:
-            return None
+        if self.output is not None or (self.start is None and self.end is None):
+            return None, None
         found = self.reader.messages([js])
         first = next(found, None)
         found.close()
         if first is None:
-            return None
+            return None, None
         _, log, raw = first
         try:
             stamp = self.reader.deserialize(raw, js).header.stamp
-        except Exception:  # noqa: B902 - a bad first message: read from the start, which names it
-            return None
+        except Exception:  # noqa: B902 - a bad first message: read it all, the pass names it
+            return None, None
         stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-        self.first_js = (stamp_ns, int(log))
+        log = int(log)
+        self.first_js = (stamp_ns, log)
         if stamp_ns <= 0:  # one unset stamp: the joint states pair by receive time
             self.plan.by_stamp[js] = False
-        seek = int(log) + int(self.start * 1e9) - 2 * self.context_ns
-        return seek if seek > int(log) else None
+        margin = self.context_ns * 3 // 2
+        seek = None if self.start is None else log + int(self.start * 1e9) - margin
+        stop = None if self.end is None else log + int(self.end * 1e9) + margin
+        return (seek if seek is not None and seek > log else None), stop
 
     def _decode(self) -> None:
         """Decode the pending messages of each topic into its held rows."""
@@ -328,9 +333,6 @@ class Pass:
             inside &= time >= self.start
         if self.end is not None:
             inside &= time < self.end
-            # Chunks come in log order; stamps further out of order than a context are not met.
-            if self.output is None and time.min() > self.end + self.context_ns * 1e-9:
-                self.finished = True
         if not inside.any():
             return
         if plan.accel_topic:
