@@ -46,6 +46,8 @@ class CheckResult:
     """The model-parameters file applied (--model-params), or None."""
     window: Optional[tuple] = None
     """(first, last) compared sample time [s from the first joint state]: what was checked."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """JSON report keys of the optional parts of the check (feedforward state, trajectories)."""
 
     @property
     def samples(self) -> int:

@@ -23,7 +23,7 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, msgs
+from invdyn_ros.bag import align, desired, msgs, observe
 from invdyn_ros.bag.accel import local_fit
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.result import CheckResult
@@ -147,6 +147,15 @@ class Pass:
         self.start = getattr(args, 'start', None)
         self.end = getattr(args, 'end', None)
         self.first_js: Optional[tuple] = None  # (stamp, log) [ns] of the first joint state
+        self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's (issue 9)
+        if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
+            self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
+                                           args.feedforward_state)
+        self.observer: Optional[observe.Observation] = None  # --observer (issue 14)
+        if args.observer:
+            self.observer = observe.Observation(plan.model, args.observer_gain,
+                                                args.collision_threshold,
+                                                keep=args.keep_samples)
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
@@ -202,7 +211,8 @@ class Pass:
         than a context is not taken in a whole-bag pass either, nor older than its timeout.
         """
         js = self.plan.joint_topic
-        if self.output is not None or (self.start is None and self.end is None):
+        if self.output is not None or self.observer is not None or (
+                self.start is None and self.end is None):
             return None, None
         found = self.reader.messages([js])
         first = next(found, None)
@@ -251,16 +261,19 @@ class Pass:
         def decode(raw):
             return self.reader.deserialize(raw, topic)
         if topic == plan.joint_topic:
-            need = ('position', 'velocity') + (('effort',) if plan.reference_topic is None
-                                               and args.compare else ())
+            effort = (plan.reference_topic is None and args.compare) or args.observer
+            need = ('position', 'velocity') + (('effort',) if effort else ())
             js = msgs.joint_series(items, self.names, where, fields=need, decode=decode)
             if js.values['position'] is None or js.values['velocity'] is None:
                 raise BagError(f'{where}: {count} joint states, but not all carry positions and '
                                'velocities for every joint')
             if 'effort' in need and js.values['effort'] is None:
                 raise BagError(f'{where}: {count} joint states without a complete effort field: '
-                               'give --reference-topic')
+                               + ('--observer needs the measured effort of every joint'
+                                  if args.observer else 'give --reference-topic'))
             return js.log_ns, js.stamp_ns, js.values
+        if topic == plan.accel_topic and self.desired is not None:
+            return self.desired.series(items, where)
         if topic == plan.accel_topic:
             acc = msgs.accel_series(items, self.reader.topics[topic].msgtype, self.names, where,
                                     args.accel_field, decode)
@@ -333,9 +346,23 @@ class Pass:
             inside &= time >= self.start
         if self.end is not None:
             inside &= time < self.end
-        if not inside.any():
+        if not inside.any() and self.observer is None:  # the observer integrates every state
             return
-        if plan.accel_topic:
+        if plan.accel_topic and self.desired is not None and not inside.all():
+            # A window's edge chunk: pair (and count) its window's joint states only.
+            accel, q, v = np.zeros_like(q), q.copy(), v.copy()
+            accel[inside], q[inside], v[inside], stale, by_log = self.desired.pair(
+                self.rows[plan.accel_topic], stamp[inside], log[inside], q[inside], v[inside],
+                plan.by_stamp[plan.accel_topic] and js_stamped)
+            self.counts['accel_stale'] += stale
+            self.counts['accel_by_log'] += by_log
+        elif plan.accel_topic and self.desired is not None:
+            accel, q, v, stale, by_log = self.desired.pair(
+                self.rows[plan.accel_topic], stamp, log, q, v,
+                plan.by_stamp[plan.accel_topic] and js_stamped)
+            self.counts['accel_stale'] += stale
+            self.counts['accel_by_log'] += by_log
+        elif plan.accel_topic:
             acc_rows, fresh = self._partner(plan.accel_topic, stamp, log, exact=True,
                                             timeout=args.accel_timeout, inside=inside)
             acc = self.rows[plan.accel_topic].take('acceleration', acc_rows)
@@ -363,6 +390,11 @@ class Pass:
         except InvdynError as err:
             raise BagError(f'{self.where}: {err}') from None
         reference, compared = self._reference(i0, i1, stamp, log)
+        r = None
+        if self.observer is not None:  # on the measured state, whatever feedforward_state
+            r = self.observer.chunk(base, time, js.values['position'][i0:i1],
+                                    js.values['velocity'][i0:i1], js.values['effort'][i0:i1],
+                                    a, self.stride)
         self.counts['states'] += int(np.sum(inside))
         self.counts['skipped'] += int(np.sum(~compared & inside))
         compared = compared & inside
@@ -379,6 +411,8 @@ class Pass:
             ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1) & inside)
             cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
             self.output.computed(log[ok], cdrs)
+            if r is not None:
+                self.observer.output(self.output, stamp, log, r)
 
     def _partner(self, topic: str, stamp, log, exact: bool, timeout: float,
                  inside=None) -> tuple:
@@ -463,6 +497,12 @@ class Pass:
                            f'({ref_source})')
         if counts['skipped']:
             notes.append(f'{counts["skipped"]} of {total} joint states skipped (no reference)')
+        if self.desired is not None:
+            extra, more = self.desired.report(), self.desired.notes(total)
+        else:
+            extra, more = desired.untracked(args.feedforward_state, total)
+        notes += more
+        extra['observer'] = self.observer.report() if self.observer is not None else None
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
         fields = {
             'bag': str(self.reader.path), 'joint_names': self.names, 'time': None,
@@ -470,12 +510,16 @@ class Pass:
             'acceleration_source': accel_source, 'robot': plan.model.robot_name,
             'problem': self.reader.problem, 'notes': tuple(notes),
             'warnings': plan.model.warnings, 'summary': self.summary,
-            'start_ns': self.reader.start_ns,
+            'start_ns': self.reader.start_ns, 'extra': extra,
             'model_parameters': getattr(args, 'model_params', None),
             'window': (self.summary.t_min, self.summary.t_max),
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))
+        if self.observer is not None:
+            fields['shown'].update(self.observer.plotted())
+            if self.observer.kept is not None:
+                fields['inputs']['external_torques'] = np.concatenate(self.observer.kept)
         return CheckResult(**fields)
 
 
