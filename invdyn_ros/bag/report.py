@@ -48,6 +48,8 @@ def table_of(report: dict) -> str:
         f'  accelerations: {report["acceleration"]}',
         f'  reference:     {report["reference"]}',
     ]
+    if report.get('model_parameters'):
+        lines.append(f'  parameters:    {report["model_parameters"]}')
     lines += [f'  note: {n}' for n in report['notes']]
     lines += [f'  warning: {w}' for w in report.get('warnings', ())]
     lines.append(f'{"joint":<{width}}  {"rms_error":>11}  {"max_abs_error":>13}  '
@@ -92,6 +94,8 @@ def to_json(result: CheckResult) -> dict:
         'notes': list(result.notes),
         'warnings': list(result.warnings),
         'truncated': result.problem,
+        'model_parameters': result.model_parameters,
+        'window': list(result.window) if result.window is not None else None,
     }
     report.update(result.extra)  # feedforward_state, measured_state_fallback, trajectories,
     # observer

@@ -40,6 +40,8 @@ MIN_POINTS = 5
 """The velocity fit's smallest window (as `estimate_acceleration`'s default)."""
 PROGRESS_MIN_MESSAGES = 20000
 """Bags with fewer messages than this finish too fast for a progress bar to help."""
+EMPTY_WINDOW = 'holds no joint state'
+"""The end of the error of a --start/--end window without samples (a time range's task may)."""
 PLOT_POINTS = 20000
 """At most this many compared samples are kept for --plot (every k-th one)."""
 
@@ -140,6 +142,11 @@ class Pass:
         self.stride = max(1, total // PLOT_POINTS)
         self.shown: list = []
         self.kept: Optional[list] = [] if args.keep_samples else None
+        # --start/--end [s]: compared samples start <= t < end; without --output the pass
+        # reads from just before the window to just after it (`_bounds`).
+        self.start = getattr(args, 'start', None)
+        self.end = getattr(args, 'end', None)
+        self.first_js: Optional[tuple] = None  # (stamp, log) [ns] of the first joint state
         self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's (issue 9)
         if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
             self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
@@ -154,7 +161,8 @@ class Pass:
     def run(self) -> CheckResult:
         """Read the bag once, computing chunk by chunk; raise BagError or Restart."""
         reader, plan = self.reader, self.plan
-        stream = reader.messages()
+        seek, stop = self._bounds()
+        stream = reader.messages(start_ns=seek)
         if reader.message_count >= PROGRESS_MIN_MESSAGES and sys.stdout.isatty():
             from tqdm import tqdm
             stream = tqdm(stream, total=reader.message_count, unit='msg', desc='reading',
@@ -172,6 +180,8 @@ class Pass:
         gc.disable()
         try:
             for topic, log, raw in stream:
+                if stop is not None and log > stop:
+                    break
                 if queue is not None:
                     queue((topic, log, raw))
                 bucket = pending.get(topic)
@@ -188,6 +198,41 @@ class Pass:
             if gc_was_enabled:
                 gc.enable()
         return self._result()
+
+    def _bounds(self) -> tuple[Optional[int], Optional[int]]:
+        """
+        Return the log times [ns] to read from and to for --start/--end (None: the bag's ends).
+
+        The window's times count from the first joint state, read on its own first. Reading
+        starts 1.5 contexts before the window's first joint state would be logged and stops 1.5
+        contexts after its last one (the 0.5 covers log and header times of messages differing
+        by other amounts than the first one's, far less in real bags), so every fit window and
+        partner of the window's samples is read as in a whole-bag pass: a partner further away
+        than a context is not taken in a whole-bag pass either, nor older than its timeout.
+        """
+        js = self.plan.joint_topic
+        if self.output is not None or self.observer is not None or (
+                self.start is None and self.end is None):
+            return None, None
+        found = self.reader.messages([js])
+        first = next(found, None)
+        found.close()
+        if first is None:
+            return None, None
+        _, log, raw = first
+        try:
+            stamp = self.reader.deserialize(raw, js).header.stamp
+        except Exception:  # noqa: B902 - a bad first message: read it all, the pass names it
+            return None, None
+        stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        log = int(log)
+        self.first_js = (stamp_ns, log)
+        if stamp_ns <= 0:  # one unset stamp: the joint states pair by receive time
+            self.plan.by_stamp[js] = False
+        margin = self.context_ns * 3 // 2
+        seek = None if self.start is None else log + int(self.start * 1e9) - margin
+        stop = None if self.end is None else log + int(self.end * 1e9) + margin
+        return (seek if seek is not None and seek > log else None), stop
 
     def _decode(self) -> None:
         """Decode the pending messages of each topic into its held rows."""
@@ -293,8 +338,25 @@ class Pass:
         js_stamped = plan.by_stamp[plan.joint_topic]
         base = stamp if js_stamped else log
         if self.t0 is None:
-            self.t0 = int(base[0])
-        if plan.accel_topic and self.desired is not None:
+            self.t0 = int(base[0]) if self.first_js is None else \
+                self.first_js[0 if js_stamped else 1]
+        time = (base - self.t0) * 1e-9
+        inside = np.ones(b - a, dtype=bool)
+        if self.start is not None:
+            inside &= time >= self.start
+        if self.end is not None:
+            inside &= time < self.end
+        if not inside.any() and self.observer is None:  # the observer integrates every state
+            return
+        if plan.accel_topic and self.desired is not None and not inside.all():
+            # A window's edge chunk: pair (and count) its window's joint states only.
+            accel, q, v = np.zeros_like(q), q.copy(), v.copy()
+            accel[inside], q[inside], v[inside], stale, by_log = self.desired.pair(
+                self.rows[plan.accel_topic], stamp[inside], log[inside], q[inside], v[inside],
+                plan.by_stamp[plan.accel_topic] and js_stamped)
+            self.counts['accel_stale'] += stale
+            self.counts['accel_by_log'] += by_log
+        elif plan.accel_topic and self.desired is not None:
             accel, q, v, stale, by_log = self.desired.pair(
                 self.rows[plan.accel_topic], stamp, log, q, v,
                 plan.by_stamp[plan.accel_topic] and js_stamped)
@@ -302,10 +364,10 @@ class Pass:
             self.counts['accel_by_log'] += by_log
         elif plan.accel_topic:
             acc_rows, fresh = self._partner(plan.accel_topic, stamp, log, exact=True,
-                                            timeout=args.accel_timeout)
+                                            timeout=args.accel_timeout, inside=inside)
             acc = self.rows[plan.accel_topic].take('acceleration', acc_rows)
             accel = np.where(fresh[:, None], acc, 0.0)
-            self.counts['accel_stale'] += int(np.sum(~fresh))
+            self.counts['accel_stale'] += int(np.sum(~fresh & inside))
         else:
             accel = self._estimate(i0, i1)
         wrench = None
@@ -315,7 +377,7 @@ class Pass:
             held = self.rows[plan.wrench_topic]
             wrench = np.where(fresh[:, None], held.take('wrench', w_rows), 0.0)
             frames = held.take('frame', w_rows)
-            self.counts['wrench_stale'] += int(np.sum(~fresh))
+            self.counts['wrench_stale'] += int(np.sum(~fresh & inside))
             for frame in set(frames) - {'', model.tip_link}:
                 rows = np.flatnonzero((frames == frame) & fresh)
                 try:
@@ -328,14 +390,14 @@ class Pass:
         except InvdynError as err:
             raise BagError(f'{self.where}: {err}') from None
         reference, compared = self._reference(i0, i1, stamp, log)
-        time = (base - self.t0) * 1e-9
         r = None
         if self.observer is not None:  # on the measured state, whatever feedforward_state
             r = self.observer.chunk(base, time, js.values['position'][i0:i1],
                                     js.values['velocity'][i0:i1], js.values['effort'][i0:i1],
                                     a, self.stride)
-        self.counts['states'] += b - a
-        self.counts['skipped'] += int(np.sum(~compared))
+        self.counts['states'] += int(np.sum(inside))
+        self.counts['skipped'] += int(np.sum(~compared & inside))
+        compared = compared & inside
         rows = np.flatnonzero(compared)
         done = self.summary.count
         self.summary = self.summary.merge(Summary.of(time[rows], computed[rows],
@@ -346,18 +408,22 @@ class Pass:
             self.kept.append((stamp, log, computed, q, v, accel, wrench, compared, reference,
                               time))
         if self.output is not None:
-            ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1))
+            ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1) & inside)
             cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
             self.output.computed(log[ok], cdrs)
             if r is not None:
                 self.observer.output(self.output, stamp, log, r)
 
-    def _partner(self, topic: str, stamp, log, exact: bool, timeout: float) -> tuple:
+    def _partner(self, topic: str, stamp, log, exact: bool, timeout: float,
+                 inside=None) -> tuple:
         """Pair joint states with the held rows of `topic`: (row indices, fresh mask)."""
         held = self.rows[topic]
         by_stamp = self.plan.by_stamp[topic] and self.plan.by_stamp[self.plan.joint_topic]
         idx, age, fallback = align.pair_rows(held.stamp, held.log, stamp, log, exact, by_stamp)
         if exact:
+            if inside is not None and not inside.all():  # counted on the window's samples
+                fallback = align.pair_rows(held.stamp, held.log, stamp[inside], log[inside],
+                                           exact, by_stamp)[2]
             self.counts['accel_by_log'] += fallback
         fresh = (idx >= 0) & (age <= timeout * 1e9)
         return np.maximum(idx, 0), fresh
@@ -400,6 +466,9 @@ class Pass:
         plan, args, counts = self.plan, self.plan.args, self.counts
         total = counts['states']
         notes = []
+        if not total and (self.start is not None or self.end is not None):
+            raise BagError(f'{self.where}: the window --start {self.start} --end {self.end} '
+                           f'[s from the first joint state] {EMPTY_WINDOW}')
         if plan.accel_topic:
             how = align.pairing(True, plan.by_stamp[plan.accel_topic]
                                 and plan.by_stamp[plan.joint_topic], counts['accel_by_log'])
@@ -442,6 +511,8 @@ class Pass:
             'problem': self.reader.problem, 'notes': tuple(notes),
             'warnings': plan.model.warnings, 'summary': self.summary,
             'start_ns': self.reader.start_ns, 'extra': extra,
+            'model_parameters': getattr(args, 'model_params', None),
+            'window': (self.summary.t_min, self.summary.t_max),
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))

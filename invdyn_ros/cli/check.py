@@ -102,12 +102,28 @@ def build_parser() -> argparse.ArgumentParser:
                    '(many bags: a directory, a bag per bag)')
     p.add_argument('--trend', metavar='FILE.png',
                    help='plot each joint’s RMS residual over the bags’ start times')
+    p.add_argument('--trend-identify', dest='identify_friction', action='store_true',
+                   help='identify each bag’s joint friction (invdyn_identify --identify '
+                   'friction, in the --start/--end window) for the trend and the JSON')
     p.add_argument('--jobs', type=_positive, default=os.cpu_count() or 1, metavar='N',
                    help='check N bags at a time on local processes (default: the CPU count, '
                    '%(default)s)')
     p.add_argument('--ray', metavar='ADDRESS',
                    help='check the bags as tasks on the Ray cluster at ADDRESS (or auto); '
                    'needs pip install "invdyn_ros[ray]"')
+    p.add_argument('--model-params', metavar='FILE',
+                   help='model-parameters YAML (joint friction, armature, link inertials) '
+                   'added to the URDF model, as invdyn_node’s model_parameters_file')
+    p.add_argument('--use-urdf-dynamics', action='store_true',
+                   help='take friction from the URDF’s <dynamics damping friction> and armature '
+                   'from Drake’s rotor tags (a --model-params file overrides them per joint)')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='check only joint states from S s after the first one (default: all)')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='check only joint states before S s after the first one')
+    p.add_argument('--range-seconds', type=float, metavar='S',
+                   help='check a bag longer than S s as tasks of S s windows (--jobs, --ray), '
+                   'merged into its one report (default: one task per bag)')
     p.add_argument('--chunk', type=_positive, default=CHUNK, metavar='N',
                    help='joint states computed at a time (memory, not results; default '
                    '%(default)s)')
@@ -133,6 +149,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'invdyn_check: --ray needs Ray, an optional extra: {fleet.RAY_HINT}',
                   file=sys.stderr)
             return 2
+    usage = _usage_error(args)
+    if usage:
+        print(f'invdyn_check: {usage}', file=sys.stderr)
+        return 2
     bags, single = fleet.expand(args.bags)
     if args.plot and not single:
         try:
@@ -141,14 +161,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'invdyn_check: --plot {args.plot}: {err}', file=sys.stderr)
             return 2
     work = fleet.tasks(bags, options(args, bags[0]), args.plot, single)
+    from invdyn_ros.bag import ranges
+    work, groups = ranges.split(work, args.range_seconds)
     try:
         if args.ray is not None:
             items = fleet.run_ray(work, args.ray)
         else:
-            items = fleet.run_local(work, 1 if single else args.jobs)
+            items = fleet.run_local(work, 1 if single and len(work) == 1 else args.jobs)
     except fleet.BagError as err:
         print(f'invdyn_check: {err}', file=sys.stderr)
         return 2
+    items = ranges.merge(items, groups)
     status = _single(items[0], args) if single else _many(items, args)
     if args.trend:
         from invdyn_ros.bag import fleet_report
@@ -160,6 +183,24 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if not args.json:
             print(f'trend: {args.trend}')
     return status
+
+
+def _usage_error(args) -> Optional[str]:
+    """Return why the window or the parameters file cannot be used (None: they can)."""
+    from invdyn_ros.bag.check import load_parameters, validate_window
+    from invdyn_ros.errors import BagError, ParametersError
+    try:
+        validate_window(options(args))
+    except BagError as err:
+        return str(err)
+    if args.range_seconds is not None and not args.range_seconds > 0:
+        return f'--range-seconds must be > 0, got {args.range_seconds}'
+    if args.model_params:
+        try:
+            load_parameters(args.model_params)
+        except ParametersError as err:
+            return f'--model-params: {err}'
+    return None
 
 
 def _single(item: dict, args) -> int:

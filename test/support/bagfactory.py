@@ -157,20 +157,23 @@ def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
              urdf: Optional[str] = None, storage: str = 'mcap', effort: bool = True,
              accel: bool = True, wrench: Optional[np.ndarray] = None, wrench_frame: str = '',
              reference_topic: Optional[str] = None, names: Optional[Sequence[str]] = None,
-             noise: float = 0.0, accel_type: str = 'trajectory') -> Path:
+             noise: float = 0.0, accel_type: str = 'trajectory',
+             tau: Optional[np.ndarray] = None) -> Path:
     """
     Write a bag of `traj` for `model`: effort/reference = Pinocchio's torques for them.
 
     The torques come from `urdf` (default `xml`, the text put on /robot_description) through
     tools/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
     invdyn_node takes them (`accel_type` 'trajectory': a one-point JointTrajectory) or as a
-    JointState with the accelerations in `position` ('joint_state').
+    JointState with the accelerations in `position` ('joint_state'). `tau` (N, n) replaces the
+    torques (an oracle with more terms than Pinocchio's rigid body, e.g. friction).
     """
     maker = BagMaker(path, storage)
     names = list(names or model.joint_names)
     if (urdf or xml) is None:
         raise ValueError('make_bag needs the URDF text (xml or urdf) for the reference torques')
-    tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
+    if tau is None:
+        tau = oracle_torques(urdf or xml, model, traj, wrench, wrench_frame)
     rng = np.random.default_rng(5)
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)
     if xml is not None:
@@ -239,14 +242,15 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
 
 
 def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0,
-                rate: float = 500.0, friction: float = 0.0) -> Path:
+                rate: float = 500.0, friction: float = 0.0, coulomb: float = 0.0) -> Path:
     """
     Write one night of a robot's log: `seconds` of joint states with effort at `rate` [Hz].
 
     It starts `night` days after BagMaker.T0 and runs the same test motion every night (only the
     stamps' jitter differs). The efforts are Pinocchio's torques plus a viscous friction on the
     second joint that grows by `friction` [N m s/rad] a night: what a model-health check over a
-    fleet's logs should see drift.
+    fleet's logs should see drift. `coulomb` [N m]: a Coulomb friction on the fourth joint,
+    coulomb · night · tanh(v / 0.02), drifting too.
     """
     count = int(round(seconds * rate))
     times = (np.arange(count) + 0.2 * (np.random.default_rng(night).random(count) - 0.5)) / rate
@@ -255,5 +259,6 @@ def nightly_bag(path: Path, model, xml: str, night: int, *, seconds: float = 2.0
                       times=times)
     tau = oracle_torques(xml, model, traj)
     tau[:, 1] += friction * night * traj.v[:, 1]
+    tau[:, 3] += coulomb * night * np.tanh(traj.v[:, 3] / 0.02)
     return fast_joint_state_bag(path, model, traj, xml=xml, tau=tau,
                                 start_ns=BagMaker.T0 + night * 86400 * 10 ** 9)
