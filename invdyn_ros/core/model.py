@@ -5,6 +5,7 @@ RobotModel: an immutable multibody model built once, with the dynamics as method
 Units are SI throughout: q [rad | m], v [rad/s | m/s], a [rad/s² | m/s²], τ [N m | N]. The
 dynamics methods take one state ``(n,)`` or a batch ``(N, n)`` (a batch is one compiled call).
 """
+import copy
 import os
 import threading
 from typing import (
@@ -292,6 +293,24 @@ class RobotModel(VelocityTerms):
             return model
         mass, com, I_com = self._payload
         return model.with_payload(mass, com, I_com[np.triu_indices(3)])
+
+    def with_gravity(self, gravity: ArrayLike) -> 'RobotModel':
+        """
+        Return a copy with ``gravity`` (3,) [m/s²] in the base_link frame; this one is unchanged.
+
+        Only the kernels' gravity contexts are repacked (microseconds, no URDF or body work), so
+        a live gravity vector can follow a tilting base (invdyn_node's gravity_topic).
+        """
+        g = np.asarray(gravity, dtype=float).reshape(3)
+        if not np.all(np.isfinite(g)):
+            raise StateError(f'gravity must be 3 finite numbers [m/s²], got {g.tolist()}')
+        model = copy.copy(self)
+        model._gravity = _frozen(g)
+        model._ctx = pack_context(model._gravity, self._tip_body, self._T_tip_body)
+        model._ctx_gravity = pack_context(model._gravity, -1, _IDENTITY4)
+        model._regressor_pack = None
+        model._velocity_pack = None
+        return model
 
     def _lumped(self, links: Mapping[str, Any], where: str) -> np.ndarray:
         """Return the bodies' payload-free 𝒢 with the inertials of ``links`` for the URDF's."""

@@ -168,13 +168,17 @@ def joint_state(buf: bytes) -> JointStateLayout:
 
 
 class TrajectoryLayout(NamedTuple):
-    """A trajectory_msgs/JointTrajectory's joint names and its first point's accelerations."""
+    """A trajectory_msgs/JointTrajectory's joint names and where each point's numbers are."""
 
     layout: Layout
     names: Tuple[str, ...]
     points: int
     accelerations: Optional[Array]
     """points[0].accelerations; None without points."""
+    fields: Tuple[Tuple[Array, Array, Array], ...] = ()
+    """Per point: its positions, velocities and accelerations."""
+    times: Tuple[int, ...] = ()
+    """Per point: the offset of time_from_start (sec int32, nanosec uint32)."""
 
 
 def joint_trajectory(buf: bytes) -> TrajectoryLayout:
@@ -186,14 +190,32 @@ def joint_trajectory(buf: bytes) -> TrajectoryLayout:
     if 24 * points > w.size - w.offset:  # 4 empty arrays and time_from_start: 24 bytes at least
         raise CdrError(f'JointTrajectory: points claims {points} points, more than the '
                        f'{w.size - w.offset} bytes left can hold')
-    first = None
+    fields: List[Tuple[Array, Array, Array]] = []
+    times: List[int] = []
     for k in range(points):
-        for field in ('positions', 'velocities', 'accelerations', 'effort'):
-            values = w.doubles(f'points[{k}].{field}')
-            if k == 0 and field == 'accelerations':
-                first = values
-        w.skip(8, 4, f'points[{k}].time_from_start')
-    return TrajectoryLayout(_layout(w), names, points, first)
+        p, v, a = (w.doubles(f'points[{k}].{field}')
+                   for field in ('positions', 'velocities', 'accelerations'))
+        w.doubles(f'points[{k}].effort')
+        times.append(w.skip(8, 4, f'points[{k}].time_from_start'))
+        fields.append((p, v, a))
+    first = fields[0][2] if fields else None
+    return TrajectoryLayout(_layout(w), names, points, first, tuple(fields), tuple(times))
+
+
+def point_values(buf: bytes, layout: Layout, arrays: Sequence[Array]) -> np.ndarray:
+    """Return the (K, m) doubles of K equally long arrays of ``buf`` (one field of K points)."""
+    m = arrays[0].count
+    out = np.empty((len(arrays), m))
+    for k, arr in enumerate(arrays):
+        out[k] = np.frombuffer(buf, layout.dtype, m, arr.offset)
+    return out
+
+
+def durations(buf: bytes, layout: Layout, offsets: Sequence[int]) -> np.ndarray:
+    """Return the builtin_interfaces/Duration at each offset of ``buf`` as seconds (K,)."""
+    pair = struct.Struct(layout.order + 'iI')
+    pairs = (pair.unpack_from(buf, o) for o in offsets)
+    return np.array([sec + nsec * 1e-9 for sec, nsec in pairs])
 
 
 class WrenchLayout(NamedTuple):

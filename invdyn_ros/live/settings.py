@@ -25,12 +25,15 @@ MAX_PAYLOAD_COM = 10.0
 """Largest |component| of the payload CoM [m] from the tip_link origin."""
 MAX_PAYLOAD_INERTIA = 1e6
 """Largest |component| of the payload inertia [kg m²]."""
+FEEDFORWARD_STATES = ('measured', 'desired')
+"""feedforward_state's values: τ at the joint state's (q, v) or at the trajectory's (q_d, v_d)."""
 
 Payload = Tuple[float, Tuple[float, float, float], Tuple[float, ...]]
 """(mass [kg], com (3,) [m] in tip_link, inertia (6,) ixx ixy ixz iyy iyz izz [kg m²])."""
 
 RUNTIME = frozenset({'robot_description', 'acceleration_timeout', 'wrench_timeout',
-                     'payload.mass', 'payload.com', 'payload.inertia'})
+                     'payload.mass', 'payload.com', 'payload.inertia',
+                     'feedforward_state', 'joint_state_hold', 'gravity_timeout'})
 """The parameters that may change while the node runs; the others are declared read-only."""
 
 
@@ -48,6 +51,10 @@ class Settings:
     wrench_timeout: float
     payload: Optional[Payload]
     strict_inertia: bool = True
+    feedforward_state: str = 'measured'
+    joint_state_hold: float = 0.5
+    gravity_topic: str = ''
+    gravity_timeout: float = 1.0
 
 
 class Spec(NamedTuple):
@@ -115,6 +122,27 @@ PARAMETERS: Dict[str, Spec] = {
         'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes.',
         constraints=f'6 finite numbers within +-{MAX_PAYLOAD_INERTIA:g}, symmetric positive '
                     'semi-definite'),
+    'feedforward_state': Spec(
+        'measured', 'string',
+        "State the torques are computed at: 'measured' (the joint state's q, v with the "
+        "desired accelerations) or 'desired' (q_d, v_d, a_d of the trajectory on "
+        'desired_accelerations, sampled at the joint state stamp; the measured state where the '
+        'trajectory has no positions and velocities).',
+        constraints="'measured' or 'desired'"),
+    'joint_state_hold': Spec(
+        0.5, 'double',
+        'Model joints outside `joints` that a joint_states message lacks take the latest value '
+        'seen on joint_states within this [s] (velocity zero when none was given); older or '
+        'never seen: the message is refused (missing_joint).', fp_range=_TIMEOUT),
+    'gravity_topic': Spec(
+        '', 'string',
+        'When set, gravity [m/s^2] is taken from geometry_msgs/Vector3Stamped on this topic '
+        '(frame_id base_link or a link fixed to it, "" = base_link) instead of the gravity '
+        'parameter, from its first accepted message on. Empty: off.'),
+    'gravity_timeout': Spec(
+        1.0, 'double',
+        'A gravity_topic silent for longer than this [s] is reported stale (diagnostics WARN); '
+        'the last accepted vector stays in use. 0: never reported stale.', fp_range=_TIMEOUT),
 }
 DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
 """Each parameter's default value (None for ``joints``: the model's order)."""
@@ -230,7 +258,33 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
     strict = values['strict_inertia']
     if not isinstance(strict, bool):
         return f'strict_inertia must be true or false, got {strict!r}'
+    inputs = _inputs(values)
+    if isinstance(inputs, str):
+        return inputs
     return Settings(robot_description=text, base_link=base, tip_link=tip,
                     gravity=cast(Tuple[float, float, float], gravity), joints=joints,
                     effort_command_topic=topic, acceleration_timeout=acceleration_timeout,
-                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict)
+                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict,
+                    **inputs)
+
+
+def _inputs(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
+    """Check issue 9's input parameters (feedforward_state, joint_state_hold, gravity_*)."""
+    state = values.get('feedforward_state', DEFAULTS['feedforward_state'])
+    if state not in FEEDFORWARD_STATES:
+        return f"feedforward_state must be 'measured' or 'desired', got {state!r}"
+    hold = _timeout(values.get('joint_state_hold', DEFAULTS['joint_state_hold']),
+                    'joint_state_hold')
+    if isinstance(hold, str):
+        return hold
+    topic = values.get('gravity_topic', '') or ''
+    if topic:
+        problem = topic_name_problem(topic)
+        if problem:
+            return f'gravity_topic {topic!r} is not a valid topic name: {problem}'
+    timeout = _timeout(values.get('gravity_timeout', DEFAULTS['gravity_timeout']),
+                       'gravity_timeout')
+    if isinstance(timeout, str):
+        return timeout
+    return {'feedforward_state': state, 'joint_state_hold': hold, 'gravity_topic': topic,
+            'gravity_timeout': timeout}

@@ -14,13 +14,15 @@ torques: :class:`JointStateEntry` also locates the measured ``effort`` of the me
 """
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any, Callable, cast, final, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.errors import DynamicsError, StateError
-from invdyn_ros.live import cdr
+from invdyn_ros.live import cdr, inputs
 from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.joint_map import listed
+from invdyn_ros.live.trajectory import Rejection
 import numpy as np
 
 MAX_ACCELERATION = 1e6
@@ -50,6 +52,17 @@ class JointStateEntry(NamedTuple):
     position: cdr.Array
     velocity: cdr.Array
     effort: cdr.Array
+    # Partial messages (issue 9): a message lacking model joints outside ``joints`` (take None).
+    dst: np.ndarray = np.zeros(0, np.intp)
+    src: np.ndarray = np.zeros(0, np.intp)
+    """Model indices of the joints the message names, and their indices in ``names``."""
+    fill: np.ndarray = np.zeros(0, np.intp)
+    """Model joints it lacks, taken from the values held (joint_state_hold)."""
+    record: np.ndarray = np.zeros(0, np.intp)
+    record_src: np.ndarray = np.zeros(0, np.intp)
+    """Model joints outside ``joints`` it names (held for later messages), their indices."""
+    answer: bool = True
+    """False: it names no output joint, so it only updates the held values."""
 
 
 class AccelEntry(NamedTuple):
@@ -62,6 +75,8 @@ class AccelEntry(NamedTuple):
     src: np.ndarray
     values: Optional[cdr.Array]
     scratch: np.ndarray
+    trajectory: Optional[cdr.TrajectoryLayout] = None
+    """Several points: the layout of each point's numbers (a trajectory, issue 9)."""
 
 
 class WrenchEntry(NamedTuple):
@@ -86,16 +101,24 @@ def joint_state_entry(cfg: Config, buf: bytes) -> Union[JointStateEntry, Refusal
     pos, vel, eff = (js.arrays[f] for f in cdr.JOINT_FIELDS)
     n = len(js.names)
     refusal = None
+    # Model joints outside `joints` may be missing (held from other messages); outputs not.
+    outputs = set(cfg.joints)
+    lacking = [j for j in plan.missing if j in outputs]
+    answer = not inputs.held_only(plan.missing, cfg.joints) or not plan.src.size
     if plan.duplicate is not None:
         refusal = Refusal('duplicate_name', f"name '{plan.duplicate[:100]}' repeats")
-    elif plan.missing:
+    elif lacking and answer:
         refusal = Refusal('missing_joint',
-                          f'model joint(s) {listed(plan.missing)} missing from name')
+                          f'model joint(s) {listed(lacking)} missing from name')
     elif pos.count != n or vel.count not in (0, n):
         refusal = Refusal('length_mismatch', f'{n} names, {pos.count} positions, '
                                              f'{vel.count} velocities')
+    index = cfg.index
+    fill = np.array([index[j] for j in plan.missing], dtype=np.intp)
+    extra = np.array([k not in cfg.out_index for k in plan.dst], dtype=bool)
     return cast(JointStateEntry, cfg.js_layouts.add(JointStateEntry(
-        js.layout, js.names, refusal, plan.take, pos, vel, eff)))
+        js.layout, js.names, refusal, plan.take, pos, vel, eff, plan.dst, plan.src, fill,
+        plan.dst[extra], plan.src[extra], answer)))
 
 
 def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
@@ -109,10 +132,16 @@ def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
         return Refusal('malformed', str(err))
     names, values = tr.names, tr.accelerations
     plan = cfg.names(names)
-    refusal = None
-    if values is None:
+    refusal: Optional[Refusal] = None
+    if tr.points > 1:  # a trajectory: its own checks; the name checks below are shared
+        rejected = inputs.layout_refusal(tr)
+        if rejected is not None:
+            refusal = Refusal(*rejected)
+    if refusal is not None:
+        pass
+    elif values is None:
         refusal = Refusal('malformed', 'no points')
-    elif values.count != len(names):
+    elif values.count != len(names) and tr.points == 1:
         refusal = Refusal('malformed', f'points[0].accelerations has {values.count} values '
                                        f'for {len(names)} joint_names')
     elif plan.duplicate is not None:
@@ -120,7 +149,8 @@ def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
     elif not plan.dst.size:
         refusal = Refusal('malformed', f'joint_names [{listed(names)}] name no model joint')
     return cast(AccelEntry, cfg.acc_layouts.add(AccelEntry(
-        tr.layout, names, refusal, plan.dst, plan.src, values, np.zeros(plan.src.size))))
+        tr.layout, names, refusal, plan.dst, plan.src, values, np.zeros(plan.src.size),
+        tr if tr.points > 1 else None)))
 
 
 def wrench_entry(cfg: Config, buf: bytes) -> Union[WrenchEntry, Refusal]:
@@ -171,6 +201,15 @@ class TorquePath:
         # ...). A new URDF drops them; a payload change keeps them.
         self._acc: Optional[Tuple[float, Any, np.ndarray]] = None
         self._wrench: Optional[Tuple[float, Any, Optional[str], np.ndarray]] = None
+        # Issue 9: a multi-point trajectory (replacing, and replaced by, a one-point _acc), the
+        # held values of joints outside `joints`, and live gravity; gravity and model swaps
+        # are serialised by _swap (they run on two threads).
+        self._traj: Optional[inputs.TrajectoryInput] = None
+        self._hold: Optional[inputs.JointHold] = None
+        self.live_gravity = inputs.LiveGravity()
+        self._swap = threading.Lock()
+        self.state_note = 'measured: no trajectory'
+        """What feedforward_state 'desired' uses now, for the diagnostics."""
 
     # ------------------------------------------------------------------ joint states
     def joint_state(self, buf: bytes) -> None:
@@ -192,19 +231,26 @@ class TorquePath:
             self.reject('joint_states', entry.refusal.key, entry.refusal.detail)
             return
         q, v, dtype, take = cfg.q, cfg.v, entry.layout.dtype, entry.take
-        assert take is not None  # None only with a missing joint, refused above
         pos, vel = entry.position, entry.velocity
-        np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
-        if vel.count:
-            np.frombuffer(buf, dtype, vel.count, vel.offset).take(take, out=v)
+        if take is None:  # model joints outside `joints` missing: held values, or refused
+            if not self._partial(cfg, buf, entry, now):
+                return
         else:
-            v.fill(0.0)
+            np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
+            if vel.count:
+                np.frombuffer(buf, dtype, vel.count, vel.offset).take(take, out=v)
+            else:
+                v.fill(0.0)
+            if entry.record.size:
+                self._held(cfg).record(entry.record, q[entry.record], v[entry.record], now)
         settings = cfg.settings
         a = cfg.a_zero
         acc = self._acc
         if (acc is not None and acc[1] is cfg.base_model
                 and now - acc[0] <= settings.acceleration_timeout):
             a = acc[2]
+        elif self._traj is not None:
+            a = self._sampled(cfg, buf, entry.layout, q, v)
         wr = self._wrench
         try:
             w = None
@@ -215,7 +261,9 @@ class TorquePath:
                     return
             tau = cfg.model.inverse_dynamics(q, v, a, w)
         except StateError:
-            self.reject('joint_states', 'nonfinite', nonfinite_joints(entry.names, take, q, v))
+            names, at = (entry.names, take) if take is not None else (
+                cfg.names.joints, np.arange(q.size))
+            self.reject('joint_states', 'nonfinite', nonfinite_joints(names, at, q, v))
             return
         except DynamicsError as err:
             self.reject('joint_states', 'overflow', str(err))
@@ -228,6 +276,56 @@ class TorquePath:
             command = cfg.command.message()
         self.publish(out.message(cdr.stamp(buf, entry.layout)), command)
         activity.counts['feedforward_torques'] += 1
+
+    def _held(self, cfg: Config) -> inputs.JointHold:
+        hold = self._hold
+        if hold is None or hold.base_model is not cfg.base_model:
+            hold = self._hold = inputs.JointHold(cfg.base_model, cfg.q.size)
+        return hold
+
+    def _partial(self, cfg: Config, buf: bytes, entry: JointStateEntry, now: float) -> bool:
+        """Fill q, v of a message lacking joints outside `joints`; False: not answered."""
+        dtype, pos, vel = entry.layout.dtype, entry.position, entry.velocity
+        qs = np.frombuffer(buf, dtype, pos.count, pos.offset)
+        vs = np.frombuffer(buf, dtype, vel.count, vel.offset) if vel.count else None
+        hold = self._held(cfg)
+        if entry.record.size:
+            hold.record(entry.record, qs[entry.record_src],
+                        None if vs is None else vs[entry.record_src], now)
+        if not entry.answer:
+            return False
+        old = hold.too_old(entry.fill, now, cfg.settings.joint_state_hold)
+        if old.size:
+            self.reject('joint_states', 'missing_joint', f'model joint(s) '
+                        f'{inputs.missing_names(cfg.names.joints, old)} missing from name and '
+                        f'not seen on joint_states in the last {cfg.settings.joint_state_hold:g}'
+                        ' s (joint_state_hold)')
+            return False
+        q, v = cfg.q, cfg.v
+        q[entry.dst] = qs[entry.src]
+        v[entry.dst] = 0.0 if vs is None else vs[entry.src]
+        q[entry.fill] = hold.q[entry.fill]
+        v[entry.fill] = hold.v[entry.fill]
+        return True
+
+    def _sampled(self, cfg: Config, buf: bytes, layout: cdr.Layout, q: np.ndarray,
+                 v: np.ndarray) -> np.ndarray:
+        """Return θ̈_d of the trajectory at the joint state's stamp (q, v desired if asked)."""
+        ti = self._traj
+        assert ti is not None
+        if ti.base_model is not cfg.base_model:
+            return cfg.a_zero
+        stamp = inputs.stamp_ns(buf, layout)
+        if ti.traj.stale(stamp, cfg.settings.acceleration_timeout):
+            return cfg.a_zero
+        sample = inputs.sample_one(ti, stamp)
+        a = cfg.held_a
+        a.fill(0.0)
+        a[ti.dst] = sample.a
+        if cfg.settings.feedforward_state == 'desired' and ti.has_state:
+            q[ti.dst] = sample.q
+            v[ti.dst] = sample.v
+        return a
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:
@@ -261,12 +359,33 @@ class TorquePath:
         if cfg is None:
             return
         entry = accel_entry(cfg, buf)
+        if type(entry) is not Refusal and entry.trajectory is not None and entry.refusal is None:
+            self._trajectory(cfg, buf, entry)
+            return
         refusal = entry if type(entry) is Refusal else (
             entry.refusal or self._check_accelerations(cfg, buf, entry))
         if refusal is not None:
             self.reject(topic, refusal.key, refusal.detail)
             return
         self._acc = (self._accepted(topic), cfg.base_model, cfg.held_a)
+        if self._traj is not None:
+            self._traj = None
+            self.state_note = 'measured: a one-point message replaced the trajectory'
+
+    def _trajectory(self, cfg: Config, buf: bytes, entry: AccelEntry) -> None:
+        """Hold a multi-point trajectory (replacing what was held), or refuse it."""
+        assert entry.trajectory is not None
+        ti = inputs.read_trajectory(buf, entry.trajectory, entry.src, entry.dst,
+                                    cfg.base_model)
+        if isinstance(ti, Rejection):
+            self.reject('desired_accelerations', ti.key, ti.detail)
+            return
+        self._traj, self._acc = ti, None
+        self._accepted('desired_accelerations')
+        self.state_note = ('desired: the trajectory has positions and velocities'
+                           if ti.has_state else
+                           f'measured: the trajectory ({ti.traj.rule}) has no positions and '
+                           'velocities')
 
     @staticmethod
     def _check_accelerations(cfg: Config, buf: bytes, entry: AccelEntry) -> Optional[Refusal]:
@@ -287,6 +406,32 @@ class TorquePath:
         held.fill(0.0)
         held[entry.dst] = given
         return None
+
+    # ------------------------------------------------------------------ live gravity
+    def install(self, cfg: Config) -> None:
+        """Make ``cfg`` the configuration in use, with the live gravity if there is one."""
+        with self._swap:
+            self.config = self.live_gravity.applied(cfg)
+
+    def gravity(self, frame: str, g: Sequence[float]) -> None:
+        """Use gravity ``g`` [m/s²] in ``frame`` (a gravity_topic message), or refuse it."""
+        cfg = self.config
+        topic = cfg.settings.gravity_topic if cfg is not None else 'gravity_topic'
+        cfg = self._config_for(topic)
+        if cfg is None:
+            return
+        vec = inputs.gravity_in_base(cfg.base_model, frame, g, topic)
+        if isinstance(vec, Rejection):
+            self.reject(topic, vec.key, vec.detail)
+            return
+        now = time.monotonic()
+        with self._swap:
+            self.live_gravity.accept(cfg.base_model, vec, now)
+            current = self.config
+            if current is not None:
+                self.config = self.live_gravity.applied(current)
+        self.activity.counts['gravity'] = self.activity.counts.get('gravity', 0) + 1
+        self.activity.last['gravity'] = now
 
     def wrench(self, buf: bytes) -> None:
         """Hold F_tip from a geometry_msgs/WrenchStamped (CDR bytes), or refuse it."""

@@ -80,3 +80,16 @@ class Activity:
             level, text = DiagnosticStatus.OK, 'computing feed-forward torques'
         return DiagnosticStatus(level=level, name=f'{name}: feed-forward torques', message=text,
                                 hardware_id=cfg.model.robot_name if cfg else '', values=values)
+
+
+def inputs_status(status: DiagnosticStatus, path, settings, now: float) -> None:
+    """Add issue 9's inputs to ``status``: feedforward_state in use, live gravity (WARN stale)."""
+    values = status.values
+    if settings.feedforward_state == 'desired':
+        values.append(KeyValue(key='feedforward state', value=path.state_note))
+    if settings.gravity_topic:
+        text, stale = path.live_gravity.report(settings.gravity_topic, settings.gravity_timeout,
+                                               now)
+        values.append(KeyValue(key='gravity', value=text))
+        if stale and status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, text

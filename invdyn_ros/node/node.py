@@ -18,7 +18,7 @@ import time
 from typing import List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import settings as settings_mod
 from invdyn_ros.live.builder import ModelBuilder
@@ -26,7 +26,7 @@ from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
-from invdyn_ros.node.diagnostics import Activity
+from invdyn_ros.node.diagnostics import Activity, inputs_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -128,6 +128,9 @@ class InverseDynamicsNode(Node):
                                  self.path.accelerations, qos, **quiet_sub)
         self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
                                  **quiet_sub)
+        if settings.gravity_topic:  # low rate: a plain (deserialising) subscription
+            self.create_subscription(Vector3Stamped, settings.gravity_topic, self._on_gravity,
+                                     qos, callback_group=self.hot_group)
         # Following the topic is decided once: a node started with a description never
         # switches to whatever robot_state_publisher happens to latch.
         self._follows_topic = not settings.robot_description
@@ -153,7 +156,7 @@ class InverseDynamicsNode(Node):
 
     def _install(self, cfg: Config, source: str) -> None:
         old = self.path.config
-        self.path.config = cfg  # one reference: the torque path sees the old or the new, whole
+        self.path.install(cfg)  # one reference: the torque path sees the old or the new, whole
         if self._freeze_gc:
             gc.freeze()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
@@ -162,6 +165,10 @@ class InverseDynamicsNode(Node):
         if old is None or old.base_model is not cfg.base_model:
             for text in cfg.base_model.warnings:
                 self.get_logger().warning(f'robot_description from {source}: {text}')
+
+    def _on_gravity(self, msg: Vector3Stamped) -> None:
+        g = msg.vector
+        self.path.gravity(msg.header.frame_id, (g.x, g.y, g.z))
 
     def _publish(self, torques: bytes, command: Optional[bytes]) -> None:
         self._pub.publish(torques)
@@ -276,6 +283,7 @@ class InverseDynamicsNode(Node):
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
         status = self.activity.status(self.get_fully_qualified_name(), self.config, now)
+        inputs_status(status, self.path, self._settings, now)
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(diag)

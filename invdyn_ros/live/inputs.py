@@ -1,0 +1,216 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node's held inputs of issue 9: trajectories, held joint values and live gravity.
+
+The torque path (:mod:`invdyn_ros.live.torque_path`) keeps what it accepted here and reads it
+per joint state:
+
+- :class:`TrajectoryInput`, a multi-point JointTrajectory on ``desired_accelerations`` made a
+  :class:`invdyn_ros.live.trajectory.Trajectory` over the model joints it names, and
+  :func:`sample_one`, the per-joint-state sample (a bisection and one Horner sum, the same
+  arithmetic as ``Trajectory.sample``, without its array machinery);
+- :class:`JointHold`, the latest position and velocity of each model joint outside ``joints``
+  seen on ``joint_states`` (receipt time.monotonic() [s]), for messages that lack them;
+- :func:`gravity_in_base`, a geometry_msgs/Vector3Stamped checked and re-expressed in base_link.
+
+Stamps are integer nanoseconds of the joint states' clock; a zero stamp stands for the time of
+receipt (time.time_ns(), the system clock ROS stamps use by default).
+"""
+from __future__ import annotations
+
+from bisect import bisect_right
+import dataclasses
+import math
+import time
+from typing import Any, List, NamedTuple, Optional, Sequence, Tuple, Union
+
+from invdyn_ros.live import cdr
+from invdyn_ros.live.joint_map import listed
+from invdyn_ros.live.trajectory import build, MAX_POINTS, NS, Rejection, Sample, Trajectory
+import numpy as np
+
+GRAVITY_RANGE = (5.0, 15.0)
+"""Accepted |g| [m/s²] on gravity_topic: outside it the vector is a unit slip (g in units of
+g, mm/s²) or a driver fault, not the gravity of a place a robot works."""
+_FIELDS = ('positions', 'velocities', 'accelerations')
+
+
+def stamp_ns(buf: bytes, layout: cdr.Layout) -> int:
+    """Return the header stamp of ``buf`` [ns]; a zero stamp: the time of receipt."""
+    sec, nsec = np.frombuffer(buf, layout.order + 'i4', 2, 4)
+    ns = int(sec) * NS + (int(nsec) & 0xFFFFFFFF)
+    return ns if ns else time.time_ns()
+
+
+def layout_refusal(tr: cdr.TrajectoryLayout) -> Optional[Rejection]:
+    """Return why a multi-point layout cannot be a trajectory (its numbers aside), or None."""
+    if tr.points > MAX_POINTS:
+        return Rejection('too_many_points', f'{tr.points} points, more than {MAX_POINTS}')
+    n = len(tr.names)
+    for i, field in enumerate(_FIELDS):
+        counts = [point[i].count for point in tr.fields]
+        if any(counts) and any(c != n for c in counts):
+            k = next(k for k, c in enumerate(counts) if c != n)
+            return Rejection('ragged', f'points[{k}].{field} has {counts[k]} values for {n} '
+                                       f'joint_names (a field is given in every point or in '
+                                       'none)')
+    if not any(tr.fields[0][i].count for i in range(3)):
+        return Rejection('malformed', 'points carry no positions, velocities or accelerations')
+    return None
+
+
+class TrajectoryInput(NamedTuple):
+    """An accepted trajectory over the model joints ``dst`` (model indices), ready to sample."""
+
+    base_model: Any
+    traj: Trajectory
+    dst: np.ndarray
+    times: List[float]
+    first: Sample
+    last: Sample
+    has_state: bool
+
+
+def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: np.ndarray,
+                    base_model: Any) -> Union[TrajectoryInput, Rejection]:
+    """Return the trajectory of a multi-point message (layout ``tr``), or why it is refused."""
+    given = []
+    for i in range(3):
+        arrays = [point[i] for point in tr.fields]
+        given.append(cdr.point_values(buf, tr.layout, arrays)[:, src]
+                     if arrays[0].count else None)
+    times = cdr.durations(buf, tr.layout, tr.times)
+    traj = build(stamp_ns(buf, tr.layout), times.tolist(), *given)
+    if isinstance(traj, Rejection):
+        return traj
+    t = traj.t.tolist()
+    # The held states before the first point and after the last, sampled once.
+    before = traj.start_ns + math.floor(t[0] * NS) - NS
+    return TrajectoryInput(base_model, traj, dst, t, traj.sample(before),
+                           traj.sample(traj.end_ns + NS), traj.has_state)
+
+
+def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
+    """Return the desired state at ``stamp`` [ns] (arrays (m,), as ``Trajectory.sample``)."""
+    traj, t = ti.traj, ti.times
+    tau = (stamp - traj.start_ns) / NS
+    if tau < t[0] or len(t) < 2:
+        return ti.first
+    if tau >= t[-1]:
+        return ti.last
+    seg = bisect_right(t, tau) - 1
+    dt = tau - t[seg]
+    c = traj.coeffs[seg]
+    if traj.rule == 'derivatives':
+        v = None if ti.first.v is None else c[0] + c[1] * dt
+        return Sample(None, v, c[2] + c[3] * dt)
+    q = ((((c[5] * dt + c[4]) * dt + c[3]) * dt + c[2]) * dt + c[1]) * dt + c[0]
+    v = (((5.0 * c[5] * dt + 4.0 * c[4]) * dt + 3.0 * c[3]) * dt + 2.0 * c[2]) * dt + c[1]
+    a = ((20.0 * c[5] * dt + 12.0 * c[4]) * dt + 6.0 * c[3]) * dt + 2.0 * c[2]
+    return Sample(q, v, a)
+
+
+class JointHold:
+    """The latest q, v and receipt time [s] of each model joint, for partial joint states."""
+
+    def __init__(self, base_model: Any, n: int) -> None:
+        self.base_model = base_model
+        self.q = np.zeros(n)
+        self.v = np.zeros(n)
+        self.t = np.full(n, -math.inf)
+
+    def record(self, dst: np.ndarray, q: np.ndarray, v: Optional[np.ndarray],
+               now: float) -> None:
+        """Hold q (and v, zero when None) of model joints ``dst``, received at ``now``."""
+        self.q[dst] = q
+        if v is None:
+            self.v[dst] = 0.0
+        else:
+            self.v[dst] = v
+        self.t[dst] = now
+
+    def too_old(self, joints: np.ndarray, now: float, hold: float) -> np.ndarray:
+        """Return those of ``joints`` not seen within ``hold`` [s] of ``now`` (never: too old)."""
+        old: np.ndarray = joints[~(now - self.t[joints] <= hold)]
+        return old
+
+
+def gravity_in_base(model: Any, frame: str, g: Sequence[float],
+                    topic: str) -> Union[np.ndarray, Rejection]:
+    """
+    Return gravity ``g`` [m/s²] given in ``frame`` re-expressed in base_link, or its refusal.
+
+    ``frame`` must be base_link ('' stands for it) or a link rigidly fixed to it; |g| must lie
+    in :data:`GRAVITY_RANGE`.
+    """
+    vec = np.array([float(x) for x in g])
+    if not np.all(np.isfinite(vec)):
+        return Rejection('nonfinite', f'{topic}: vector {vec.tolist()} has NaN or inf')
+    size = float(np.linalg.norm(vec))
+    low, high = GRAVITY_RANGE
+    if not low <= size <= high:
+        return Rejection('out_of_range', f'{topic}: |g| = {size:g} m/s^2 is outside '
+                                         f'[{low:g}, {high:g}] (a vector in m/s^2 is expected)')
+    if frame in ('', model.base_link):
+        return vec
+    if frame not in model.link_names:
+        return Rejection('unknown_frame', f"{topic}: frame_id '{frame[:100]}' is not a link of "
+                                          'the model')
+    body, T = model.link_frame(frame)
+    if body != -1:
+        return Rejection('moving_frame', f"{topic}: frame_id '{frame}' moves with joints; it "
+                                         f'must be {model.base_link} or a link fixed to it')
+    out: np.ndarray = np.asarray(T[:3, :3] @ vec)
+    return out
+
+
+def missing_names(names: Sequence[str], index: np.ndarray) -> str:
+    """Return the model joint names at ``index``, listed for a refusal."""
+    return listed([names[k] for k in index])
+
+
+def held_only(missing: Tuple[str, ...], joints: Sequence[str]) -> bool:
+    """Whether a message lacking ``missing`` lacks every output joint (it then only holds)."""
+    return all(j in missing for j in joints)
+
+
+class LiveGravity:
+    """
+    The gravity_topic's last accepted vector, applied to each configuration installed.
+
+    Until a vector is accepted the ``gravity`` parameter holds. When the topic goes quiet for
+    longer than ``gravity_timeout`` the last vector stays in use (a base does not stop being
+    tilted because its IMU driver stalled, and falling back to the parameter would be a silent
+    jump in every torque) and :meth:`report` says since when it is stale, for a WARN.
+    """
+
+    def __init__(self) -> None:
+        self.value: Optional[Tuple[str, np.ndarray]] = None
+        """(base_link it is expressed in, g (3,) [m/s²])."""
+        self.received: Optional[float] = None
+        """time.monotonic() [s] of the last accepted vector."""
+        self.wall: Optional[float] = None
+        """time.time() [s] of it, for the stale report."""
+
+    def accept(self, model: Any, g: np.ndarray, now: float) -> None:
+        """Hold ``g`` [m/s²] (in ``model``'s base_link), received at ``now`` (monotonic)."""
+        self.value = (model.base_link, g)
+        self.received, self.wall = now, time.time()
+
+    def applied(self, cfg: Any) -> Any:
+        """Return ``cfg`` with the held gravity in its model (``cfg`` itself without one)."""
+        if self.value is None or self.value[0] != cfg.base_model.base_link:
+            return cfg
+        return dataclasses.replace(cfg, model=cfg.model.with_gravity(self.value[1]))
+
+    def report(self, topic: str, timeout: float, now: float) -> Tuple[str, bool]:
+        """Return (the diagnostics text, whether it is a warning) at ``now`` (monotonic)."""
+        if self.value is None or self.received is None or self.wall is None:
+            return f'parameter (no vector accepted on {topic} yet)', False
+        g = ', '.join(f'{x:.4g}' for x in self.value[1])
+        age = now - self.received
+        if timeout > 0.0 and age > timeout:
+            since = time.strftime('%H:%M:%S', time.gmtime(self.wall))
+            return (f'gravity stale since {since} UTC ({age:.1f} s without a message on '
+                    f'{topic}); still using [{g}] m/s^2'), True
+        return f'[{g}] m/s^2 from {topic}', False
