@@ -91,5 +91,7 @@ def inputs_status(status: DiagnosticStatus, path, settings, now: float) -> None:
         text, stale = path.live_gravity.report(settings.gravity_topic, settings.gravity_timeout,
                                                now)
         values.append(KeyValue(key='gravity', value=text))
-        if stale and status.level == DiagnosticStatus.OK:
-            status.level, status.message = DiagnosticStatus.WARN, text
+        if stale and status.level != DiagnosticStatus.ERROR:
+            status.message = text if status.level == DiagnosticStatus.OK else (
+                f'{status.message}; {text}')
+            status.level = DiagnosticStatus.WARN

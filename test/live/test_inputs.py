@@ -182,8 +182,8 @@ def test_trajectory_refusals_keep_the_previous_input():
 
 
 DUAL = urdf_text('dual_arm')
-FINGERS = ['left_finger_a_joint', 'left_finger_b_joint', 'right_finger_a_joint',
-           'right_finger_b_joint']
+FINGERS = ['left_finger_a_joint', 'right_finger_a_joint']
+"""dual_arm's gripper joints (each finger_b mimics its finger_a)."""
 
 
 def dual_config(**values):
@@ -205,7 +205,7 @@ def test_partial_joint_states_take_the_held_gripper():
     # Never seen fingers: refused, naming them.
     p.refuses(p.path.joint_state, js(arm, np.zeros(len(arm))), 'joint_states/missing_joint')
     assert 'left_finger_a_joint' in p.details[-1]
-    grip_q, grip_v = rng.uniform(0.0, 0.02, 4), rng.normal(0.0, 0.1, 4)
+    grip_q, grip_v = rng.uniform(0.0, 0.02, 2), rng.normal(0.0, 0.1, 2)
     p.path.joint_state(js(FINGERS, grip_q, grip_v))  # only held: no answer, no refusal
     assert not p.answers and sum(p.refused.values()) == 1
     q_all = dict(zip(FINGERS, grip_q))
