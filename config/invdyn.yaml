@@ -34,6 +34,21 @@
     acceleration_timeout: 0.1
     wrench_timeout: 0.1
 
+    # measured: torques at the joint state's (q, v) with the desired accelerations. desired:
+    # at (q_d, v_d, a_d) of the trajectory on desired_accelerations, sampled at each joint
+    # state's stamp (the measured state when the trajectory has no positions and velocities).
+    feedforward_state: measured
+    # Model joints outside `joints` (a gripper on its own publisher) keep their latest
+    # joint_states value this long [s] for messages that lack them; older: missing_joint.
+    joint_state_hold: 0.5
+    # geometry_msgs/Vector3Stamped gravity [m/s^2] (frame base_link or a link fixed to it)
+    # replacing the gravity parameter from its first message on. "" = off.
+    gravity_topic: ""
+    # gravity_topic: /imu/gravity
+    # Silence [s] on gravity_topic after which /diagnostics warns "gravity stale since ...";
+    # the last vector stays in use. 0.0 = never reported stale.
+    gravity_timeout: 1.0
+
     # A load rigidly attached to tip_link (settable at runtime with `ros2 param set`).
     # mass [kg]; com [m] in the tip_link frame; inertia [kg m^2] ixx ixy ixz iyy iyz izz about
     # the CoM, tip_link axes. Zero mass and inertia: no payload.

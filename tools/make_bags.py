@@ -24,6 +24,7 @@ from invdyn_ros.cli.check import main as check_main
 import numpy as np
 from tools.describe import write_readme
 from tools.pin_oracle import PinOracle
+from tools import trajectory_bag
 from tools.procs import console, ros_env, stop
 
 HERE = Path(__file__).resolve().parent
@@ -147,7 +148,7 @@ def main() -> int:
     """Regenerate the bags named on the command line (default: all); print their checks."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('names', nargs='*', help=f'bags to make (default: '
-                        f'{" ".join(s.name for s in SPECS)})')
+                        f'{" ".join(s.name for s in SPECS)} {trajectory_bag.NAME})')
     parser.add_argument('--domain-id', type=int,
                         default=int(os.environ.get('ROS_DOMAIN_ID', '61')))
     parser.add_argument('--out-dir', type=Path, default=ROOT / 'bags')
@@ -155,7 +156,7 @@ def main() -> int:
                         help='only rewrite bags/README.md from the bags already there')
     args = parser.parse_args()
     if args.readme_only:
-        print(write_readme(SPECS, args.out_dir))
+        print(_readme(args.out_dir))
         return 0
     os.environ.update(ros_env(args.domain_id))
     specs = [s for s in SPECS if not args.names or s.name in args.names]
@@ -173,9 +174,24 @@ def main() -> int:
         print(f'invdyn_node answers: {verdict.line()}')
         if verdict.wrong.size:
             return 1
-    write_readme(SPECS, args.out_dir)
+    if not args.names or trajectory_bag.NAME in args.names:
+        path = trajectory_bag.make_bag(args.out_dir, args.domain_id)
+        verdict = trajectory_bag.stamp_verdict(path)
+        print(f'== {path}\ninvdyn_node answers: {verdict.line()}')
+        if verdict.mispaired or verdict.answered < 0.98 * verdict.states:
+            return 1
+    _readme(args.out_dir)
     print(f'== wrote {args.out_dir / "README.md"}')
     return 0
+
+
+def _readme(out_dir: Path) -> str:
+    """Write bags/README.md: the excitation bags, then the trajectory bag (if made)."""
+    text = write_readme(SPECS, out_dir)
+    if (out_dir / trajectory_bag.NAME / 'metadata.yaml').is_file():
+        text += trajectory_bag.readme_section(out_dir / trajectory_bag.NAME)
+        (out_dir / 'README.md').write_text(text)
+    return text
 
 
 if __name__ == '__main__':

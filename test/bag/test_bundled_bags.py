@@ -23,7 +23,10 @@ from tools.demo import first_joint_state, Probe
 from tools.procs import finish, ros_env
 
 BAGS_DIR = Path(__file__).resolve().parents[2] / 'bags'
-BAGS = sorted(p for p in BAGS_DIR.iterdir() if (p / 'metadata.yaml').is_file())
+# The multi-point trajectory bag is judged by stamp in test_trajectory_bag.py: the checks here
+# pair one-point accelerations (bag/explain.py) until the bag check samples trajectories too.
+BAGS = sorted(p for p in BAGS_DIR.iterdir() if (p / 'metadata.yaml').is_file()
+              and p.name != 'arm7_trajectory')
 INPUTS = ['/robot_description', '/joint_states', '/desired_accelerations', '/tip_wrench']
 
 
