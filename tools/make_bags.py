@@ -22,9 +22,9 @@ from typing import Optional
 from invdyn_ros.bag.explain import judge
 from invdyn_ros.cli.check import main as check_main
 import numpy as np
+from tools import trajectory_bag
 from tools.describe import write_readme
 from tools.pin_oracle import PinOracle
-from tools import trajectory_bag
 from tools.procs import console, ros_env, stop
 
 HERE = Path(__file__).resolve().parent

@@ -21,6 +21,7 @@ from __future__ import annotations
 from bisect import bisect_right
 import dataclasses
 import math
+import struct
 import time
 from typing import Any, List, NamedTuple, Optional, Sequence, Tuple, Union
 
@@ -35,10 +36,13 @@ g, mm/s²) or a driver fault, not the gravity of a place a robot works."""
 _FIELDS = ('positions', 'velocities', 'accelerations')
 
 
+_STAMP = {order: struct.Struct(order + 'iI') for order in ('<', '>')}
+
+
 def stamp_ns(buf: bytes, layout: cdr.Layout) -> int:
     """Return the header stamp of ``buf`` [ns]; a zero stamp: the time of receipt."""
-    sec, nsec = np.frombuffer(buf, layout.order + 'i4', 2, 4)
-    ns = int(sec) * NS + (int(nsec) & 0xFFFFFFFF)
+    sec, nsec = _STAMP[layout.order].unpack_from(buf, 4)
+    ns: int = sec * NS + nsec
     return ns if ns else time.time_ns()
 
 
@@ -69,11 +73,15 @@ class TrajectoryInput(NamedTuple):
     first: Sample
     last: Sample
     has_state: bool
+    end_ns: int
+    """The stamp of the last point [ns]."""
+    full: bool
+    """Whether ``dst`` is every model joint in model order (plain copies, no scatter)."""
 
 
 def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: np.ndarray,
-                    base_model: Any) -> Union[TrajectoryInput, Rejection]:
-    """Return the trajectory of a multi-point message (layout ``tr``), or why it is refused."""
+                    base_model: Any, n: int) -> Union[TrajectoryInput, Rejection]:
+    """Return the trajectory of a multi-point message (layout ``tr``) for ``n`` model joints."""
     given = []
     for i in range(3):
         arrays = [point[i] for point in tr.fields]
@@ -87,7 +95,8 @@ def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: 
     # The held states before the first point and after the last, sampled once.
     before = traj.start_ns + math.floor(t[0] * NS) - NS
     return TrajectoryInput(base_model, traj, dst, t, traj.sample(before),
-                           traj.sample(traj.end_ns + NS), traj.has_state)
+                           traj.sample(traj.end_ns + NS), traj.has_state, traj.end_ns,
+                           bool(dst.size == n and np.all(dst == np.arange(n))))
 
 
 def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
@@ -102,12 +111,44 @@ def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
     dt = tau - t[seg]
     c = traj.coeffs[seg]
     if traj.rule == 'derivatives':
-        v = None if ti.first.v is None else c[0] + c[1] * dt
-        return Sample(None, v, c[2] + c[3] * dt)
-    q = ((((c[5] * dt + c[4]) * dt + c[3]) * dt + c[2]) * dt + c[1]) * dt + c[0]
-    v = (((5.0 * c[5] * dt + 4.0 * c[4]) * dt + 3.0 * c[3]) * dt + 2.0 * c[2]) * dt + c[1]
-    a = ((20.0 * c[5] * dt + 12.0 * c[4]) * dt + 6.0 * c[3]) * dt + 2.0 * c[2]
-    return Sample(q, v, a)
+        va = np.array(((1.0, dt, 0.0, 0.0), (0.0, 0.0, 1.0, dt))) @ c[:4]
+        return Sample(None, None if ti.first.v is None else va[0], va[1])
+    # One (3, 6) @ (6, m) product: the powers of dt with the derivatives' factors (one numpy
+    # call instead of a Horner sum per quantity; equal to it to rounding).
+    d2 = dt * dt
+    d3 = d2 * dt
+    qva = np.array(((1.0, dt, d2, d3, d3 * dt, d3 * d2),
+                    (0.0, 1.0, 2.0 * dt, 3.0 * d2, 4.0 * d3, 5.0 * d3 * dt),
+                    (0.0, 0.0, 2.0, 6.0 * dt, 12.0 * d2, 20.0 * d3))) @ c
+    return Sample(qva[0], qva[1], qva[2])
+
+
+def sample_into(ti: TrajectoryInput, stamp: int, timeout: float, desired: bool,
+                held_a: np.ndarray, a_zero: np.ndarray, q: np.ndarray,
+                v: np.ndarray) -> np.ndarray:
+    """
+    Return θ̈_d (n,) of ``ti`` at ``stamp`` [ns] written into ``held_a`` (``a_zero`` if stale).
+
+    With ``desired`` and a trajectory with positions and velocities, its q_d and v_d overwrite
+    ``q`` and ``v`` (n,) at the joints it names; the other joints keep the measured state.
+    """
+    if stamp > ti.end_ns + round(timeout * NS):  # as Trajectory.stale, in Python ints
+        return a_zero
+    qd, vd, ad = sample_one(ti, stamp)
+    if not (desired and ti.has_state):
+        qd = vd = None
+    if ti.full:
+        np.copyto(held_a, ad)
+        if qd is not None and vd is not None:
+            np.copyto(q, qd)
+            np.copyto(v, vd)
+        return held_a
+    held_a.fill(0.0)
+    held_a[ti.dst] = ad
+    if qd is not None and vd is not None:
+        q[ti.dst] = qd
+        v[ti.dst] = vd
+    return held_a
 
 
 class JointHold:

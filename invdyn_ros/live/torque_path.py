@@ -315,17 +315,11 @@ class TorquePath:
         assert ti is not None
         if ti.base_model is not cfg.base_model:
             return cfg.a_zero
+        settings = cfg.settings
         stamp = inputs.stamp_ns(buf, layout)
-        if ti.traj.stale(stamp, cfg.settings.acceleration_timeout):
-            return cfg.a_zero
-        sample = inputs.sample_one(ti, stamp)
-        a = cfg.held_a
-        a.fill(0.0)
-        a[ti.dst] = sample.a
-        if cfg.settings.feedforward_state == 'desired' and ti.has_state:
-            q[ti.dst] = sample.q
-            v[ti.dst] = sample.v
-        return a
+        return inputs.sample_into(ti, stamp, settings.acceleration_timeout,
+                                  settings.feedforward_state == 'desired', cfg.held_a,
+                                  cfg.a_zero, q, v)
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:
@@ -376,7 +370,7 @@ class TorquePath:
         """Hold a multi-point trajectory (replacing what was held), or refuse it."""
         assert entry.trajectory is not None
         ti = inputs.read_trajectory(buf, entry.trajectory, entry.src, entry.dst,
-                                    cfg.base_model)
+                                    cfg.base_model, cfg.q.size)
         if isinstance(ti, Rejection):
             self.reject('desired_accelerations', ti.key, ti.detail)
             return

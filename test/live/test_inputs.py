@@ -80,7 +80,7 @@ def test_sampling_equals_the_closed_form(rule):
     tr = cdr.joint_trajectory(buf)
     assert inputs.layout_refusal(tr) is None
     idx = np.arange(7)
-    ti = inputs.read_trajectory(buf, tr, idx, idx, None)
+    ti = inputs.read_trajectory(buf, tr, idx, idx, None, 7)
     assert not isinstance(ti, inputs.Rejection), ti
     assert ti.traj.rule == rule
     for stamp in START + rng.integers(int(0.25 * NS), 2 * NS, 200):
@@ -94,8 +94,9 @@ def test_sampling_equals_the_closed_form(rule):
             np.testing.assert_allclose(s.q, poly(coeffs, t), rtol=0, atol=1e-9)
             np.testing.assert_allclose(s.v, poly(coeffs, t, 1), rtol=0, atol=1e-9)
             np.testing.assert_allclose(s.a, poly(coeffs, t, 2), rtol=0, atol=1e-9)
-            np.testing.assert_array_equal(s.q, ref.q)
-        np.testing.assert_array_equal(s.a, ref.a)
+            np.testing.assert_allclose(s.q, ref.q, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(s.v, ref.v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(s.a, ref.a, rtol=0, atol=1e-12)
     # Before the first point: the first point; after the last: last position, zero v and a.
     before = inputs.sample_one(ti, START)
     after = inputs.sample_one(ti, START + 3 * NS)

@@ -1,7 +1,9 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_node over real DDS with issue 9's inputs: trajectories, feedforward_state, a gripper on
-its own publisher, live gravity. Oracles: closed-form polynomials and Pinocchio.
+invdyn_node over real DDS with issue 9's inputs: trajectories, gripper, live gravity.
+
+Trajectories sampled per joint state (feedforward_state measured and desired), their refusals,
+a gripper on its own publisher, gravity_topic. Oracles: closed-form polynomials, Pinocchio.
 """
 import math
 import time
