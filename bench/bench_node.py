@@ -245,8 +245,13 @@ def turns(targets: List[Target], msgs, args) -> dict:
     return {k: (np.array(v[0]), len(v[0]), v[1], v[2]) for k, v in found.items()}
 
 
-def trajectory_turns(driver, ours: Target, msgs, args) -> tuple:
-    """1 kHz into the node holding a 101-point quintic trajectory (issue 9): sampled per state."""
+def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
+    """
+    1 kHz into the node holding a 101-point quintic trajectory (issue 9: sampled per state).
+
+    In turns alternating with a one-point message (held, then stale: today's path); return
+    {'trajectory' | 'one-point': CPU per answered joint state [us]}.
+    """
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
     pub = driver.create_publisher(JointTrajectory, f'{ours.namespace}/desired_accelerations',
@@ -254,22 +259,27 @@ def trajectory_turns(driver, ours: Target, msgs, args) -> tuple:
     deadline = time.monotonic() + 10.0
     while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
         time.sleep(0.05)
-    msg = JointTrajectory(joint_names=list(NAMES))
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 1_000_000_000)
+    traj = JointTrajectory(joint_names=list(NAMES))
+    traj.header.stamp.sec, traj.header.stamp.nanosec = divmod(time.time_ns(), 1_000_000_000)
     for k in range(101):  # 2 s apart: the whole run falls inside the trajectory
         t = 2.0 * k + np.arange(7)
-        msg.points.append(JointTrajectoryPoint(
+        traj.points.append(JointTrajectoryPoint(
             positions=(0.3 * np.sin(t)).tolist(), velocities=(0.3 * np.cos(t)).tolist(),
             accelerations=(-0.3 * np.sin(t)).tolist(), time_from_start=Duration(sec=2 * k)))
-    pub.publish(msg)
-    settle()
-    found = turns([ours], msgs, args)['invdyn_node']
-    # A one-point message replaces the trajectory (and is stale 0.1 s later): the phases after
-    # this one run the path without inputs, as before.
-    pub.publish(JointTrajectory(joint_names=list(NAMES), points=[JointTrajectoryPoint(
-        accelerations=[0.0] * 7)]))
-    settle()
-    return found
+    one = JointTrajectory(joint_names=list(NAMES),
+                          points=[JointTrajectoryPoint(accelerations=[0.5] * 7)])
+    found = {'trajectory': [0, 0.0], 'one-point': [0, 0.0]}
+    for _ in range(args.turns):
+        # Last the one-point message: the phases after this one run without inputs, as before.
+        for label, msg in (('trajectory', traj), ('one-point', one)):
+            pub.publish(msg)
+            settle()
+            cpu = cpu_seconds(ours.proc.pid)
+            drive(ours, msgs, args.turn_seconds, args.rate)
+            settle()
+            found[label][1] += cpu_seconds(ours.proc.pid) - cpu
+            found[label][0] += len(ours.take())
+    return {k: cpu / max(n, 1) * 1e6 for k, (n, cpu) in found.items()}
 
 
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
@@ -344,10 +354,9 @@ def report(f: dict) -> None:
                            ('latency max [us]', 100, ' ' * 10)):
         x, y, z = (np.percentile(t[0], p) for t in (ours, echo, floor))
         print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit} {z:12.1f}')
-    traj = f['trajectory']  # beside the one-point path (no multi-point input) just above
-    cpu_traj = traj[3] / max(traj[1], 1) * 1e6
-    print(f'{"  101-point trajectory [us]":28s}{cpu_traj:12.1f}{cpu[0]:12.1f}'
-          f'{cpu_traj / cpu[0]:8.2f}   (CPU per joint state, sampled / one-point path)')
+    traj, one = f['trajectory']['trajectory'], f['trajectory']['one-point']
+    print(f'{"  101-point trajectory [us]":28s}{traj:12.1f}{one:12.1f}{traj / one:8.2f}   '
+          '(CPU per joint state: sampled / one-point path, alternating turns)')
     print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
           f'{"":8s}   {"":10s} {_pct(floor[1], floor[2]):>12s}   (of {ours[2]} sent each)')
     print(f'{"over 2 ms":28s}' + ''.join(f'{int((t[0] > 2000).sum()):12d}'

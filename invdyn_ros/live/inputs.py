@@ -77,6 +77,22 @@ class TrajectoryInput(NamedTuple):
     """The stamp of the last point [ns]."""
     full: bool
     """Whether ``dst`` is every model joint in model order (plain copies, no scatter)."""
+    qva: np.ndarray
+    """(K-1, 6, 3 m): per segment, the coefficients of dt^0..dt^5 in [q | v | a]."""
+
+
+def _qva(traj: Trajectory) -> np.ndarray:
+    """Return the q, v, a polynomial coefficients of each segment (see TrajectoryInput.qva)."""
+    c = traj.coeffs
+    out = np.zeros(c.shape[:2] + (3,) + c.shape[2:])
+    if traj.rule == 'derivatives':  # rows 0-1 the velocity's line, 2-3 the acceleration's
+        out[:, :2, 1], out[:, :2, 2] = c[:, 0:2], c[:, 2:4]
+    else:
+        i = np.arange(6)[None, :, None]
+        out[:, :, 0] = c
+        out[:, :5, 1] = (i[:, 1:] * c[:, 1:])
+        out[:, :4, 2] = (i[:, 2:] * (i[:, 2:] - 1) * c[:, 2:])
+    return np.ascontiguousarray(out.reshape(c.shape[0], 6, -1))
 
 
 def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: np.ndarray,
@@ -96,7 +112,7 @@ def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: 
     before = traj.start_ns + math.floor(t[0] * NS) - NS
     return TrajectoryInput(base_model, traj, dst, t, traj.sample(before),
                            traj.sample(traj.end_ns + NS), traj.has_state, traj.end_ns,
-                           bool(dst.size == n and np.all(dst == np.arange(n))))
+                           bool(dst.size == n and np.all(dst == np.arange(n))), _qva(traj))
 
 
 def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
@@ -109,18 +125,15 @@ def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
         return ti.last
     seg = bisect_right(t, tau) - 1
     dt = tau - t[seg]
-    c = traj.coeffs[seg]
-    if traj.rule == 'derivatives':
-        va = np.array(((1.0, dt, 0.0, 0.0), (0.0, 0.0, 1.0, dt))) @ c[:4]
-        return Sample(None, None if ti.first.v is None else va[0], va[1])
-    # One (3, 6) @ (6, m) product: the powers of dt with the derivatives' factors (one numpy
-    # call instead of a Horner sum per quantity; equal to it to rounding).
+    # q, v and a at once: (dt^0..dt^5) · qva[seg], one (6,) @ (6, 3m) product instead of a
+    # Horner sum per quantity (fewer numpy calls; equal to Trajectory.sample's to rounding).
     d2 = dt * dt
     d3 = d2 * dt
-    qva = np.array(((1.0, dt, d2, d3, d3 * dt, d3 * d2),
-                    (0.0, 1.0, 2.0 * dt, 3.0 * d2, 4.0 * d3, 5.0 * d3 * dt),
-                    (0.0, 0.0, 2.0, 6.0 * dt, 12.0 * d2, 20.0 * d3))) @ c
-    return Sample(qva[0], qva[1], qva[2])
+    qva = np.dot(np.array((1.0, dt, d2, d3, d3 * dt, d3 * d2)), ti.qva[seg])
+    m = qva.size // 3
+    if traj.rule == 'derivatives':
+        return Sample(None, None if ti.first.v is None else qva[m:2 * m], qva[2 * m:])
+    return Sample(qva[:m], qva[m:2 * m], qva[2 * m:])
 
 
 def sample_into(ti: TrajectoryInput, stamp: int, timeout: float, desired: bool,

@@ -281,3 +281,23 @@ def test_live_gravity_against_pinocchio_and_refusals():
 def test_build_and_layout_agree_on_rejections():
     z = np.zeros((3, 7))
     assert build(0, [0.0, 1.0, 1.0], None, None, z).key == 'not_increasing'
+
+
+def test_new_parameters_validated_in_settings():
+    from invdyn_ros.live.settings import DEFAULTS, PARAMETERS, RUNTIME
+    base = {**DEFAULTS, 'robot_description': ARM}
+    ok = validate({**base, 'feedforward_state': 'desired', 'joint_state_hold': 0.05,
+                   'gravity_topic': '/imu/gravity', 'gravity_timeout': 0.0})
+    assert not isinstance(ok, str), ok
+    assert (ok.feedforward_state, ok.joint_state_hold, ok.gravity_topic,
+            ok.gravity_timeout) == ('desired', 0.05, '/imu/gravity', 0.0)
+    for values, word in (({'feedforward_state': 'commanded'}, 'feedforward_state'),
+                         ({'joint_state_hold': -1.0}, 'joint_state_hold'),
+                         ({'joint_state_hold': 61.0}, 'joint_state_hold'),
+                         ({'gravity_topic': 'imu//g'}, 'gravity_topic'),
+                         ({'gravity_timeout': float('nan')}, 'gravity_timeout')):
+        problem = validate({**base, **values})
+        assert isinstance(problem, str) and word in problem, (values, problem)
+    assert {'feedforward_state', 'joint_state_hold', 'gravity_timeout'} <= RUNTIME
+    assert 'gravity_topic' not in RUNTIME
+    assert PARAMETERS['joint_state_hold'].fp_range == (0.0, 60.0)
