@@ -206,6 +206,7 @@ class TorquePath:
         # are serialised by _swap (they run on two threads).
         self._traj: Optional[inputs.TrajectoryInput] = None
         self._hold: Optional[inputs.JointHold] = None
+        self._desired_qv: Optional[Tuple[np.ndarray, np.ndarray]] = None
         self.live_gravity = inputs.LiveGravity()
         self._swap = threading.Lock()
         self.state_note = 'measured: no trajectory'
@@ -250,7 +251,7 @@ class TorquePath:
                 and now - acc[0] <= settings.acceleration_timeout):
             a = acc[2]
         elif self._traj is not None:
-            a = self._sampled(cfg, buf, entry.layout, q, v)
+            a, q, v = self._sampled(cfg, buf, entry.layout, q, v)
         wr = self._wrench
         try:
             w = None
@@ -309,17 +310,30 @@ class TorquePath:
         return True
 
     def _sampled(self, cfg: Config, buf: bytes, layout: cdr.Layout, q: np.ndarray,
-                 v: np.ndarray) -> np.ndarray:
-        """Return θ̈_d of the trajectory at the joint state's stamp (q, v desired if asked)."""
+                 v: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Return (θ̈_d, θ, θ̇) for the torques: the trajectory at the joint state's stamp.
+
+        With feedforward_state 'desired', θ and θ̇ are q_d and v_d in buffers of their own:
+        ``q`` and ``v`` (cfg.q, cfg.v) keep the measured state for what follows the publish.
+        """
         ti = self._traj
         assert ti is not None
         if ti.base_model is not cfg.base_model:
-            return cfg.a_zero
+            return cfg.a_zero, q, v
         settings = cfg.settings
         stamp = inputs.stamp_ns(buf, layout)
-        return inputs.sample_into(ti, stamp, settings.acceleration_timeout,
-                                  settings.feedforward_state == 'desired', cfg.held_a,
-                                  cfg.a_zero, q, v)
+        desired = settings.feedforward_state == 'desired' and ti.has_state
+        if desired:
+            qv = self._desired_qv
+            if qv is None or qv[0].size != q.size:
+                qv = self._desired_qv = (np.empty(q.size), np.empty(q.size))
+            np.copyto(qv[0], q)
+            np.copyto(qv[1], v)
+            q, v = qv
+        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, desired, cfg.held_a,
+                               cfg.a_zero, q, v)
+        return a, q, v
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:

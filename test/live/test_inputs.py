@@ -301,3 +301,19 @@ def test_new_parameters_validated_in_settings():
     assert {'feedforward_state', 'joint_state_hold', 'gravity_timeout'} <= RUNTIME
     assert 'gravity_topic' not in RUNTIME
     assert PARAMETERS['joint_state_hold'].fp_range == (0.0, 60.0)
+
+
+def test_desired_state_leaves_the_measured_buffers_alone():
+    """What follows the publish (the observer) reads cfg.q, cfg.v: the measured state."""
+    p = Path(config(feedforward_state='desired'))
+    times = np.array([0.0, 1.0])
+    p.path.accelerations(traj_msg(NAMES, times, p=[np.zeros(7), np.ones(7)],
+                                  v=[np.zeros(7), np.zeros(7)]))
+    q, v = np.full(7, 0.3), np.full(7, -0.2)
+    p.path.joint_state(js_at(NAMES, q, v, START + NS // 2))
+    cfg = p.path.config
+    np.testing.assert_array_equal(cfg.q, q)
+    np.testing.assert_array_equal(cfg.v, v)
+    qd = np.full(7, 0.5)  # the cubic's midpoint; v_d = 1.5 (3 Δp / 2 T at t = T/2)
+    np.testing.assert_allclose(p.answers[-1].effort, cfg.model.inverse_dynamics(
+        qd, np.full(7, 1.5), np.zeros(7)), atol=1e-9)
