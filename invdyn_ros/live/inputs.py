@@ -189,6 +189,36 @@ class JointHold:
         return old
 
 
+def fill_partial(hold: JointHold, cfg: Any, buf: bytes, entry: Any,
+                 now: float) -> Optional[str]:
+    """
+    Hold what a partial JointState (``entry``) names, and fill cfg.q, cfg.v from it.
+
+    Model joints outside ``joints`` that it names are held (receipt ``now`` [s]); an answered
+    message then takes the ones it lacks from ``hold``. Return the refusal detail when one of
+    those was not seen within joint_state_hold, else None (an unanswered message: just held).
+    """
+    dtype, pos, vel = entry.layout.dtype, entry.position, entry.velocity
+    qs = np.frombuffer(buf, dtype, pos.count, pos.offset)
+    vs = np.frombuffer(buf, dtype, vel.count, vel.offset) if vel.count else None
+    if entry.record.size:
+        hold.record(entry.record, qs[entry.record_src],
+                    None if vs is None else vs[entry.record_src], now)
+    if not entry.answer:
+        return None
+    limit = cfg.settings.joint_state_hold
+    old = hold.too_old(entry.fill, now, limit)
+    if old.size:
+        return (f'model joint(s) {missing_names(cfg.names.joints, old)} missing from name and '
+                f'not seen on joint_states in the last {limit:g} s (joint_state_hold)')
+    q, v = cfg.q, cfg.v
+    q[entry.dst] = qs[entry.src]
+    v[entry.dst] = 0.0 if vs is None else vs[entry.src]
+    q[entry.fill] = hold.q[entry.fill]
+    v[entry.fill] = hold.v[entry.fill]
+    return None
+
+
 def gravity_in_base(model: Any, frame: str, g: Sequence[float],
                     topic: str) -> Union[np.ndarray, Rejection]:
     """

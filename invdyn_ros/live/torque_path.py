@@ -286,28 +286,10 @@ class TorquePath:
 
     def _partial(self, cfg: Config, buf: bytes, entry: JointStateEntry, now: float) -> bool:
         """Fill q, v of a message lacking joints outside `joints`; False: not answered."""
-        dtype, pos, vel = entry.layout.dtype, entry.position, entry.velocity
-        qs = np.frombuffer(buf, dtype, pos.count, pos.offset)
-        vs = np.frombuffer(buf, dtype, vel.count, vel.offset) if vel.count else None
-        hold = self._held(cfg)
-        if entry.record.size:
-            hold.record(entry.record, qs[entry.record_src],
-                        None if vs is None else vs[entry.record_src], now)
-        if not entry.answer:
-            return False
-        old = hold.too_old(entry.fill, now, cfg.settings.joint_state_hold)
-        if old.size:
-            self.reject('joint_states', 'missing_joint', f'model joint(s) '
-                        f'{inputs.missing_names(cfg.names.joints, old)} missing from name and '
-                        f'not seen on joint_states in the last {cfg.settings.joint_state_hold:g}'
-                        ' s (joint_state_hold)')
-            return False
-        q, v = cfg.q, cfg.v
-        q[entry.dst] = qs[entry.src]
-        v[entry.dst] = 0.0 if vs is None else vs[entry.src]
-        q[entry.fill] = hold.q[entry.fill]
-        v[entry.fill] = hold.v[entry.fill]
-        return True
+        refusal = inputs.fill_partial(self._held(cfg), cfg, buf, entry, now)
+        if refusal is not None:
+            self.reject('joint_states', 'missing_joint', refusal)
+        return refusal is None and entry.answer
 
     def _sampled(self, cfg: Config, buf: bytes, layout: cdr.Layout, q: np.ndarray,
                  v: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
