@@ -23,7 +23,7 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, msgs
+from invdyn_ros.bag import align, desired, msgs, observe
 from invdyn_ros.bag.accel import local_fit
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.result import CheckResult
@@ -140,6 +140,15 @@ class Pass:
         self.stride = max(1, total // PLOT_POINTS)
         self.shown: list = []
         self.kept: Optional[list] = [] if args.keep_samples else None
+        self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's (issue 9)
+        if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
+            self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
+                                           args.feedforward_state)
+        self.observer: Optional[observe.Observation] = None  # --observer (issue 14)
+        if args.observer:
+            self.observer = observe.Observation(plan.model, args.observer_gain,
+                                                args.collision_threshold,
+                                                keep=args.keep_samples)
 
     # -- reading -------------------------------------------------------------------------------
     def run(self) -> CheckResult:
@@ -207,16 +216,19 @@ class Pass:
         def decode(raw):
             return self.reader.deserialize(raw, topic)
         if topic == plan.joint_topic:
-            need = ('position', 'velocity') + (('effort',) if plan.reference_topic is None
-                                               and args.compare else ())
+            effort = (plan.reference_topic is None and args.compare) or args.observer
+            need = ('position', 'velocity') + (('effort',) if effort else ())
             js = msgs.joint_series(items, self.names, where, fields=need, decode=decode)
             if js.values['position'] is None or js.values['velocity'] is None:
                 raise BagError(f'{where}: {count} joint states, but not all carry positions and '
                                'velocities for every joint')
             if 'effort' in need and js.values['effort'] is None:
                 raise BagError(f'{where}: {count} joint states without a complete effort field: '
-                               'give --reference-topic')
+                               + ('--observer needs the measured effort of every joint'
+                                  if args.observer else 'give --reference-topic'))
             return js.log_ns, js.stamp_ns, js.values
+        if topic == plan.accel_topic and self.desired is not None:
+            return self.desired.series(items, where)
         if topic == plan.accel_topic:
             acc = msgs.accel_series(items, self.reader.topics[topic].msgtype, self.names, where,
                                     args.accel_field, decode)
@@ -282,7 +294,13 @@ class Pass:
         base = stamp if js_stamped else log
         if self.t0 is None:
             self.t0 = int(base[0])
-        if plan.accel_topic:
+        if plan.accel_topic and self.desired is not None:
+            accel, q, v, stale, by_log = self.desired.pair(
+                self.rows[plan.accel_topic], stamp, log, q, v,
+                plan.by_stamp[plan.accel_topic] and js_stamped)
+            self.counts['accel_stale'] += stale
+            self.counts['accel_by_log'] += by_log
+        elif plan.accel_topic:
             acc_rows, fresh = self._partner(plan.accel_topic, stamp, log, exact=True,
                                             timeout=args.accel_timeout)
             acc = self.rows[plan.accel_topic].take('acceleration', acc_rows)
@@ -311,6 +329,11 @@ class Pass:
             raise BagError(f'{self.where}: {err}') from None
         reference, compared = self._reference(i0, i1, stamp, log)
         time = (base - self.t0) * 1e-9
+        r = None
+        if self.observer is not None:  # on the measured state, whatever feedforward_state
+            r = self.observer.chunk(base, time, js.values['position'][i0:i1],
+                                    js.values['velocity'][i0:i1], js.values['effort'][i0:i1],
+                                    a, self.stride)
         self.counts['states'] += b - a
         self.counts['skipped'] += int(np.sum(~compared))
         rows = np.flatnonzero(compared)
@@ -326,6 +349,8 @@ class Pass:
             ok = np.flatnonzero(np.all(np.isfinite(computed), axis=1))
             cdrs = msgs.joint_state_cdrs(stamp[ok], self.names, computed[ok])
             self.output.computed(log[ok], cdrs)
+            if r is not None:
+                self.observer.output(self.output, stamp, log, r)
 
     def _partner(self, topic: str, stamp, log, exact: bool, timeout: float) -> tuple:
         """Pair joint states with the held rows of `topic`: (row indices, fresh mask)."""
@@ -403,6 +428,12 @@ class Pass:
                            f'({ref_source})')
         if counts['skipped']:
             notes.append(f'{counts["skipped"]} of {total} joint states skipped (no reference)')
+        if self.desired is not None:
+            extra, more = self.desired.report(), self.desired.notes(total)
+        else:
+            extra, more = desired.untracked(args.feedforward_state, total)
+        notes += more
+        extra['observer'] = self.observer.report() if self.observer is not None else None
         shown = [np.concatenate(parts) for parts in zip(*self.shown)]
         fields = {
             'bag': str(self.reader.path), 'joint_names': self.names, 'time': None,
@@ -410,10 +441,14 @@ class Pass:
             'acceleration_source': accel_source, 'robot': plan.model.robot_name,
             'problem': self.reader.problem, 'notes': tuple(notes),
             'warnings': plan.model.warnings, 'summary': self.summary,
-            'start_ns': self.reader.start_ns,
+            'start_ns': self.reader.start_ns, 'extra': extra,
             'shown': dict(zip(('time', 'computed', 'reference'), shown))}
         if self.kept is not None:
             fields.update(_samples(self.kept, plan.model, plan.wrench_topic is not None))
+        if self.observer is not None:
+            fields['shown'].update(self.observer.plotted())
+            if self.observer.kept is not None:
+                fields['inputs']['external_torques'] = np.concatenate(self.observer.kept)
         return CheckResult(**fields)
 
 

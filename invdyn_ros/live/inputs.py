@@ -26,6 +26,7 @@ import time
 from typing import Any, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.live import cdr
+from invdyn_ros.live import terms as terms_mod
 from invdyn_ros.live.joint_map import listed
 from invdyn_ros.live.trajectory import build, MAX_POINTS, NS, Rejection, Sample, Trajectory
 import numpy as np
@@ -285,7 +286,12 @@ class LiveGravity:
         """Return ``cfg`` with the held gravity in its model (``cfg`` itself without one)."""
         if self.value is None or self.value[0] != cfg.base_model.base_link:
             return cfg
-        return dataclasses.replace(cfg, model=cfg.model.with_gravity(self.value[1]))
+        model = cfg.model.with_gravity(self.value[1])
+        if getattr(cfg, 'terms', None) is None:
+            return dataclasses.replace(cfg, model=model)
+        # The published terms (feedforward_terms) are prepared for the model: again for this one.
+        return dataclasses.replace(cfg, model=model, terms=terms_mod.prepare(
+            model, cfg.settings.feedforward_terms))
 
     def report(self, topic: str, timeout: float, now: float) -> Tuple[str, bool]:
         """Return (the diagnostics text, whether it is a warning) at ``now`` (monotonic)."""

@@ -22,6 +22,7 @@ from invdyn_ros.errors import DynamicsError, StateError
 from invdyn_ros.live import cdr, inputs
 from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.joint_map import listed
+from invdyn_ros.live.terms import feedforward_torques
 from invdyn_ros.live.trajectory import Rejection
 import numpy as np
 
@@ -260,7 +261,7 @@ class TorquePath:
                 w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
                 if w is None:
                     return
-            tau = cfg.model.inverse_dynamics(q, v, a, w)
+            tau = feedforward_torques(cfg, q, v, a, w, None)  # None: friction at measured v
         except StateError:
             names, at = (entry.names, take) if take is not None else (
                 cfg.names.joints, np.arange(q.size))
