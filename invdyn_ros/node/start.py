@@ -12,8 +12,8 @@ from typing import List, Optional
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    """Run invdyn_node (see :func:`invdyn_ros.node.node.main`)."""
+    """Run invdyn_node (see :func:`invdyn_ros.node.managed.main`: either node class)."""
     from invdyn_ros.live import builder
     builder.start_spare()
-    from invdyn_ros.node.node import main as run_node
+    from invdyn_ros.node.managed import main as run_node
     return run_node(args)
