@@ -14,14 +14,16 @@ torques: :class:`JointStateEntry` also locates the measured ``effort`` of the me
 """
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any, Callable, cast, final, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.errors import DynamicsError, StateError
-from invdyn_ros.live import cdr
+from invdyn_ros.live import cdr, inputs
 from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.joint_map import listed
 from invdyn_ros.live.terms import feedforward_torques
+from invdyn_ros.live.trajectory import Rejection
 import numpy as np
 
 MAX_ACCELERATION = 1e6
@@ -51,6 +53,17 @@ class JointStateEntry(NamedTuple):
     position: cdr.Array
     velocity: cdr.Array
     effort: cdr.Array
+    # Partial messages (issue 9): a message lacking model joints outside ``joints`` (take None).
+    dst: np.ndarray = np.zeros(0, np.intp)
+    src: np.ndarray = np.zeros(0, np.intp)
+    """Model indices of the joints the message names, and their indices in ``names``."""
+    fill: np.ndarray = np.zeros(0, np.intp)
+    """Model joints it lacks, taken from the values held (joint_state_hold)."""
+    record: np.ndarray = np.zeros(0, np.intp)
+    record_src: np.ndarray = np.zeros(0, np.intp)
+    """Model joints outside ``joints`` it names (held for later messages), their indices."""
+    answer: bool = True
+    """False: it names no output joint, so it only updates the held values."""
 
 
 class AccelEntry(NamedTuple):
@@ -63,6 +76,8 @@ class AccelEntry(NamedTuple):
     src: np.ndarray
     values: Optional[cdr.Array]
     scratch: np.ndarray
+    trajectory: Optional[cdr.TrajectoryLayout] = None
+    """Several points: the layout of each point's numbers (a trajectory, issue 9)."""
 
 
 class WrenchEntry(NamedTuple):
@@ -87,16 +102,24 @@ def joint_state_entry(cfg: Config, buf: bytes) -> Union[JointStateEntry, Refusal
     pos, vel, eff = (js.arrays[f] for f in cdr.JOINT_FIELDS)
     n = len(js.names)
     refusal = None
+    # Model joints outside `joints` may be missing (held from other messages); outputs not.
+    outputs = set(cfg.joints)
+    lacking = [j for j in plan.missing if j in outputs]
+    answer = not inputs.held_only(plan.missing, cfg.joints) or not plan.src.size
     if plan.duplicate is not None:
         refusal = Refusal('duplicate_name', f"name '{plan.duplicate[:100]}' repeats")
-    elif plan.missing:
+    elif lacking and answer:
         refusal = Refusal('missing_joint',
-                          f'model joint(s) {listed(plan.missing)} missing from name')
+                          f'model joint(s) {listed(lacking)} missing from name')
     elif pos.count != n or vel.count not in (0, n):
         refusal = Refusal('length_mismatch', f'{n} names, {pos.count} positions, '
                                              f'{vel.count} velocities')
+    index = cfg.index
+    fill = np.array([index[j] for j in plan.missing], dtype=np.intp)
+    extra = np.array([k not in cfg.out_index for k in plan.dst], dtype=bool)
     return cast(JointStateEntry, cfg.js_layouts.add(JointStateEntry(
-        js.layout, js.names, refusal, plan.take, pos, vel, eff)))
+        js.layout, js.names, refusal, plan.take, pos, vel, eff, plan.dst, plan.src, fill,
+        plan.dst[extra], plan.src[extra], answer)))
 
 
 def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
@@ -110,10 +133,16 @@ def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
         return Refusal('malformed', str(err))
     names, values = tr.names, tr.accelerations
     plan = cfg.names(names)
-    refusal = None
-    if values is None:
+    refusal: Optional[Refusal] = None
+    if tr.points > 1:  # a trajectory: its own checks; the name checks below are shared
+        rejected = inputs.layout_refusal(tr)
+        if rejected is not None:
+            refusal = Refusal(*rejected)
+    if refusal is not None:
+        pass
+    elif values is None:
         refusal = Refusal('malformed', 'no points')
-    elif values.count != len(names):
+    elif values.count != len(names) and tr.points == 1:
         refusal = Refusal('malformed', f'points[0].accelerations has {values.count} values '
                                        f'for {len(names)} joint_names')
     elif plan.duplicate is not None:
@@ -121,7 +150,8 @@ def accel_entry(cfg: Config, buf: bytes) -> Union[AccelEntry, Refusal]:
     elif not plan.dst.size:
         refusal = Refusal('malformed', f'joint_names [{listed(names)}] name no model joint')
     return cast(AccelEntry, cfg.acc_layouts.add(AccelEntry(
-        tr.layout, names, refusal, plan.dst, plan.src, values, np.zeros(plan.src.size))))
+        tr.layout, names, refusal, plan.dst, plan.src, values, np.zeros(plan.src.size),
+        tr if tr.points > 1 else None)))
 
 
 def wrench_entry(cfg: Config, buf: bytes) -> Union[WrenchEntry, Refusal]:
@@ -174,6 +204,16 @@ class TorquePath:
         # ...). A new URDF drops them; a payload change keeps them.
         self._acc: Optional[Tuple[float, Any, np.ndarray]] = None
         self._wrench: Optional[Tuple[float, Any, Optional[str], np.ndarray]] = None
+        # Issue 9: a multi-point trajectory (replacing, and replaced by, a one-point _acc), the
+        # held values of joints outside `joints`, and live gravity; gravity and model swaps
+        # are serialised by _swap (they run on two threads).
+        self._traj: Optional[inputs.TrajectoryInput] = None
+        self._hold: Optional[inputs.JointHold] = None
+        self._desired_qv: Optional[Tuple[np.ndarray, np.ndarray]] = None
+        self.live_gravity = inputs.LiveGravity()
+        self._swap = threading.Lock()
+        self.state_note = 'measured: no trajectory'
+        """What feedforward_state 'desired' uses now, for the diagnostics."""
 
     # ------------------------------------------------------------------ joint states
     def joint_state(self, buf: bytes) -> None:
@@ -195,19 +235,26 @@ class TorquePath:
             self.reject('joint_states', entry.refusal.key, entry.refusal.detail)
             return
         q, v, dtype, take = cfg.q, cfg.v, entry.layout.dtype, entry.take
-        assert take is not None  # None only with a missing joint, refused above
         pos, vel = entry.position, entry.velocity
-        np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
-        if vel.count:
-            np.frombuffer(buf, dtype, vel.count, vel.offset).take(take, out=v)
+        if take is None:  # model joints outside `joints` missing: held values, or refused
+            if not self._partial(cfg, buf, entry, now):
+                return
         else:
-            v.fill(0.0)
+            np.frombuffer(buf, dtype, pos.count, pos.offset).take(take, out=q)
+            if vel.count:
+                np.frombuffer(buf, dtype, vel.count, vel.offset).take(take, out=v)
+            else:
+                v.fill(0.0)
+            if entry.record.size:
+                self._held(cfg).record(entry.record, q[entry.record], v[entry.record], now)
         settings = cfg.settings
         a = cfg.a_zero
         acc = self._acc
         if (acc is not None and acc[1] is cfg.base_model
                 and now - acc[0] <= settings.acceleration_timeout):
             a = acc[2]
+        elif self._traj is not None:
+            a, q, v = self._sampled(cfg, buf, entry.layout, q, v)
         wr = self._wrench
         try:
             w = None
@@ -218,7 +265,9 @@ class TorquePath:
                     return
             tau = feedforward_torques(cfg, q, v, a, w, None)  # None: friction at measured v
         except StateError:
-            self.reject('joint_states', 'nonfinite', nonfinite_joints(entry.names, take, q, v))
+            names, at = (entry.names, take) if take is not None else (
+                cfg.names.joints, np.arange(q.size))
+            self.reject('joint_states', 'nonfinite', nonfinite_joints(names, at, q, v))
             return
         except DynamicsError as err:
             self.reject('joint_states', 'overflow', str(err))
@@ -234,6 +283,45 @@ class TorquePath:
         activity.counts['feedforward_torques'] += 1
         if self.observer is not None:
             self.observer.joint_state(cfg, buf, entry.names, take, entry.effort, dtype, stamp)
+
+    def _held(self, cfg: Config) -> inputs.JointHold:
+        hold = self._hold
+        if hold is None or hold.base_model is not cfg.base_model:
+            hold = self._hold = inputs.JointHold(cfg.base_model, cfg.q.size)
+        return hold
+
+    def _partial(self, cfg: Config, buf: bytes, entry: JointStateEntry, now: float) -> bool:
+        """Fill q, v of a message lacking joints outside `joints`; False: not answered."""
+        refusal = inputs.fill_partial(self._held(cfg), cfg, buf, entry, now)
+        if refusal is not None:
+            self.reject('joint_states', 'missing_joint', refusal)
+        return refusal is None and entry.answer
+
+    def _sampled(self, cfg: Config, buf: bytes, layout: cdr.Layout, q: np.ndarray,
+                 v: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Return (θ̈_d, θ, θ̇) for the torques: the trajectory at the joint state's stamp.
+
+        With feedforward_state 'desired', θ and θ̇ are q_d and v_d in buffers of their own:
+        ``q`` and ``v`` (cfg.q, cfg.v) keep the measured state for what follows the publish.
+        """
+        ti = self._traj
+        assert ti is not None
+        if ti.base_model is not cfg.base_model:
+            return cfg.a_zero, q, v
+        settings = cfg.settings
+        stamp = inputs.stamp_ns(buf, layout)
+        desired = settings.feedforward_state == 'desired' and ti.has_state
+        if desired:
+            qv = self._desired_qv
+            if qv is None or qv[0].size != q.size:
+                qv = self._desired_qv = (np.empty(q.size), np.empty(q.size))
+            np.copyto(qv[0], q)
+            np.copyto(qv[1], v)
+            q, v = qv
+        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, desired, cfg.held_a,
+                               cfg.a_zero, q, v)
+        return a, q, v
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:
@@ -267,12 +355,33 @@ class TorquePath:
         if cfg is None:
             return
         entry = accel_entry(cfg, buf)
+        if type(entry) is not Refusal and entry.trajectory is not None and entry.refusal is None:
+            self._trajectory(cfg, buf, entry)
+            return
         refusal = entry if type(entry) is Refusal else (
             entry.refusal or self._check_accelerations(cfg, buf, entry))
         if refusal is not None:
             self.reject(topic, refusal.key, refusal.detail)
             return
         self._acc = (self._accepted(topic), cfg.base_model, cfg.held_a)
+        if self._traj is not None:
+            self._traj = None
+            self.state_note = 'measured: a one-point message replaced the trajectory'
+
+    def _trajectory(self, cfg: Config, buf: bytes, entry: AccelEntry) -> None:
+        """Hold a multi-point trajectory (replacing what was held), or refuse it."""
+        assert entry.trajectory is not None
+        ti = inputs.read_trajectory(buf, entry.trajectory, entry.src, entry.dst,
+                                    cfg.base_model, cfg.q.size)
+        if isinstance(ti, Rejection):
+            self.reject('desired_accelerations', ti.key, ti.detail)
+            return
+        self._traj, self._acc = ti, None
+        self._accepted('desired_accelerations')
+        self.state_note = ('desired: the trajectory has positions and velocities'
+                           if ti.has_state else
+                           f'measured: the trajectory ({ti.traj.rule}) has no positions and '
+                           'velocities')
 
     @staticmethod
     def _check_accelerations(cfg: Config, buf: bytes, entry: AccelEntry) -> Optional[Refusal]:
@@ -293,6 +402,32 @@ class TorquePath:
         held.fill(0.0)
         held[entry.dst] = given
         return None
+
+    # ------------------------------------------------------------------ live gravity
+    def install(self, cfg: Config) -> None:
+        """Make ``cfg`` the configuration in use, with the live gravity if there is one."""
+        with self._swap:
+            self.config = self.live_gravity.applied(cfg)
+
+    def gravity(self, frame: str, g: Sequence[float]) -> None:
+        """Use gravity ``g`` [m/s²] in ``frame`` (a gravity_topic message), or refuse it."""
+        cfg = self.config
+        topic = cfg.settings.gravity_topic if cfg is not None else 'gravity_topic'
+        cfg = self._config_for(topic)
+        if cfg is None:
+            return
+        vec = inputs.gravity_in_base(cfg.base_model, frame, g, topic)
+        if isinstance(vec, Rejection):
+            self.reject(topic, vec.key, vec.detail)
+            return
+        now = time.monotonic()
+        with self._swap:
+            self.live_gravity.accept(cfg.base_model, vec, now)
+            current = self.config
+            if current is not None:
+                self.config = self.live_gravity.applied(current)
+        self.activity.counts['gravity'] = self.activity.counts.get('gravity', 0) + 1
+        self.activity.last['gravity'] = now
 
     def wrench(self, buf: bytes) -> None:
         """Hold F_tip from a geometry_msgs/WrenchStamped (CDR bytes), or refuse it."""

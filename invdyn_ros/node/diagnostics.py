@@ -83,6 +83,21 @@ class Activity:
                                 hardware_id=cfg.model.robot_name if cfg else '', values=values)
 
 
+def inputs_status(status: DiagnosticStatus, path, settings, now: float) -> None:
+    """Add issue 9's inputs to ``status``: feedforward_state in use, live gravity (WARN stale)."""
+    values = status.values
+    if settings.feedforward_state == 'desired':
+        values.append(KeyValue(key='feedforward state', value=path.state_note))
+    if settings.gravity_topic:
+        text, stale = path.live_gravity.report(settings.gravity_topic, settings.gravity_timeout,
+                                               now)
+        values.append(KeyValue(key='gravity', value=text))
+        if stale and status.level != DiagnosticStatus.ERROR:
+            status.message = text if status.level == DiagnosticStatus.OK else (
+                f'{status.message}; {text}')
+            status.level = DiagnosticStatus.WARN
+
+
 def tuning(cfg) -> List[KeyValue]:
     """Return the parameters file in use (or none) and what the published torque sums."""
     if cfg is None:

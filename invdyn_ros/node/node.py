@@ -19,7 +19,7 @@ import time
 from typing import Callable, List, Optional, Union
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import observer_path
 from invdyn_ros.live import settings as settings_mod
@@ -29,7 +29,7 @@ from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
-from invdyn_ros.node.diagnostics import Activity, observer_status
+from invdyn_ros.node.diagnostics import Activity, inputs_status, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -202,7 +202,15 @@ class InverseDynamicsNode(Node):
             self.create_subscription(JointTrajectory, 'desired_accelerations',
                                      self.path.accelerations, qos, **quiet_sub),
             self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
-                                     **quiet_sub)]
+                                     **quiet_sub)] + self._gravity_subscription(qos)
+
+    def _gravity_subscription(self, qos: QoSProfile) -> list:
+        # Low rate: a plain (deserialising) subscription.
+        topic = self._settings.gravity_topic
+        if not topic:
+            return []
+        return [self.create_subscription(Vector3Stamped, topic, self._on_gravity, qos,
+                                         callback_group=self.hot_group)]
 
     def _start(self) -> None:
         self._diag_stop = threading.Event()
@@ -221,7 +229,7 @@ class InverseDynamicsNode(Node):
 
     def _install(self, cfg: Config, source: str) -> None:
         old = self.path.config
-        self.path.config = cfg  # one reference: the torque path sees the old or the new, whole
+        self.path.install(cfg)  # one reference: the torque path sees the old or the new, whole
         if self._freeze_gc:
             gc.freeze()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
@@ -230,6 +238,10 @@ class InverseDynamicsNode(Node):
         if old is None or old.base_model is not cfg.base_model:
             for text in cfg.base_model.warnings:
                 self.get_logger().warning(f'robot_description from {source}: {text}')
+
+    def _on_gravity(self, msg: Vector3Stamped) -> None:
+        g = msg.vector
+        self.path.gravity(msg.header.frame_id, (g.x, g.y, g.z))
 
     def _publish(self, torques: bytes, command: Optional[bytes]) -> None:
         self._pub.publish(torques)
@@ -358,6 +370,7 @@ class InverseDynamicsNode(Node):
         now = time.monotonic()
         name = self.get_fully_qualified_name()
         status = self.activity.status(name, self.config, now)
+        inputs_status(status, self.path, self._settings, now)
         diag = DiagnosticArray(status=[status])
         if self.observer is not None:
             diag.status.append(observer_status(name, self.observer.report(), self.config))
