@@ -249,12 +249,13 @@ class TorquePath:
                 self._held(cfg).record(entry.record, q[entry.record], v[entry.record], now)
         settings = cfg.settings
         a = cfg.a_zero
+        vf = None  # friction at the v given to the torques
         acc = self._acc
         if (acc is not None and acc[1] is cfg.base_model
                 and now - acc[0] <= settings.acceleration_timeout):
             a = acc[2]
         elif self._traj is not None:
-            a, q, v = self._sampled(cfg, buf, entry.layout, q, v)
+            a, q, v, vf = self._sampled(cfg, buf, entry.layout, q, v)
         wr = self._wrench
         try:
             w = None
@@ -263,7 +264,7 @@ class TorquePath:
                 w = wr[3] if wr[2] is None else self._wrench_at_tip(cfg, q, wr[2], wr[3])
                 if w is None:
                     return
-            tau = feedforward_torques(cfg, q, v, a, w, None)  # None: friction at measured v
+            tau = feedforward_torques(cfg, q, v, a, w, vf)
         except StateError:
             names, at = (entry.names, take) if take is not None else (
                 cfg.names.joints, np.arange(q.size))
@@ -298,30 +299,40 @@ class TorquePath:
         return refusal is None and entry.answer
 
     def _sampled(self, cfg: Config, buf: bytes, layout: cdr.Layout, q: np.ndarray,
-                 v: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 v: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray,
+                                         Optional[np.ndarray]]:
         """
-        Return (θ̈_d, θ, θ̇) for the torques: the trajectory at the joint state's stamp.
+        Return (θ̈_d, θ, θ̇, θ̇_f) for the torques: the trajectory at the joint state's stamp.
 
         With feedforward_state 'desired', θ and θ̇ are q_d and v_d in buffers of their own:
         ``q`` and ``v`` (cfg.q, cfg.v) keep the measured state for what follows the publish.
+        θ̇_f is the velocity friction is evaluated at (friction_velocity), None for θ̇ itself:
+        v_d with 'desired' (the measured v where the trajectory is stale or has no velocities),
+        the measured v with 'measured'.
         """
         ti = self._traj
         assert ti is not None
         if ti.base_model is not cfg.base_model:
-            return cfg.a_zero, q, v
+            return cfg.a_zero, q, v, None
         settings = cfg.settings
         stamp = inputs.stamp_ns(buf, layout)
         desired = settings.feedforward_state == 'desired' and ti.has_state
-        if desired:
+        friction_desired = settings.friction_velocity == 'desired'
+        sampled_v = desired or (friction_desired and ti.has_state)
+        if sampled_v:
             qv = self._desired_qv
             if qv is None or qv[0].size != q.size:
                 qv = self._desired_qv = (np.empty(q.size), np.empty(q.size))
             np.copyto(qv[0], q)
             np.copyto(qv[1], v)
-            q, v = qv
-        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, desired, cfg.held_a,
+            a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, True, cfg.held_a,
+                                   cfg.a_zero, qv[0], qv[1])
+            if desired:
+                return a, qv[0], qv[1], None if friction_desired else v
+            return a, q, v, qv[1]
+        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, False, cfg.held_a,
                                cfg.a_zero, q, v)
-        return a, q, v
+        return a, q, v, None
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:

@@ -11,7 +11,7 @@ import time
 from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
-from invdyn_ros import RobotModel
+from invdyn_ros import ModelParameters, RobotModel
 from node_harness import ARM, Harness, NAMES, overrides, Q
 import numpy as np
 import pytest
@@ -222,5 +222,52 @@ def test_live_gravity_tilted_bad_and_quiet(module_context, model):
         h.wait(lambda: any(s.level == DiagnosticStatus.WARN
                            and 'gravity stale since' in s.message
                            for d in h.diagnostics[n:] for s in d.status), 'the stale WARN', 4.0)
+    finally:
+        h.close()
+
+
+FRICTION_FILE = """invdyn_model_parameters: 1
+robot: arm7
+joints:
+  joint2: {friction: {coulomb: 1.5, viscous: 0.3, offset: 0.2, velocity_scale: 0.05}}
+  joint5: {friction: {coulomb: 0.8, viscous: 0.6, velocity_scale: 0.1}}
+"""
+
+
+@pytest.mark.parametrize('state, friction', [('measured', 'desired'), ('desired', 'measured'),
+                                             ('desired', 'desired')])
+def test_friction_velocity_of_a_sampled_trajectory(module_context, tmp_path, state, friction):
+    """friction_velocity picks v_d or the measured v, whatever feedforward_state uses."""
+    path = tmp_path / 'friction.yaml'
+    path.write_text(FRICTION_FILE)
+    h = Harness(module_context, overrides(robot_description=ARM, feedforward_state=state,
+                                          friction_velocity=friction,
+                                          model_parameters_file=str(path)))
+    try:
+        core = RobotModel.from_urdf_string(ARM).with_parameters(ModelParameters.from_yaml(path))
+        rng = np.random.default_rng(11)
+        coeffs = rng.normal(0.0, 0.4, (4, 7))
+        times = np.linspace(0.0, 1.0, 5)
+        msg = trajectory(NAMES, times, p=poly(coeffs, times[:, None]),
+                         v=poly(coeffs, times[:, None], 1), a=poly(coeffs, times[:, None], 2))
+        before = h.node.activity.counts['desired_accelerations']
+        h.pub_acc.publish(msg)
+        h.wait(lambda: h.node.activity.counts['desired_accelerations'] > before,
+               'the trajectory accepted')
+        start = START[0] * NS
+        for k in range(5):
+            stamp_ns = start + int(rng.integers(0, NS))
+            q, v, _ = random_states(rng, ARM, core.joint_names)
+            stamp = send_at(h, NAMES, q, v, stamp_ns)
+            h.wait(lambda: stamp in h.answers, f'the answer to {stamp}')
+            t = (stamp_ns - start) / NS
+            qd, vd, ad = (poly(coeffs, t, d) for d in range(3))
+            qs, vs = (qd, vd) if state == 'desired' else (q, v)
+            vf = vd if friction == 'desired' else v
+            ref = core.inverse_dynamics(qs, vs, ad, friction_velocity=vf)
+            assert_close(np.array(h.answers[stamp].effort), ref, 1e-9, f'{state}/{friction}')
+            # The other velocity gives another torque: the test tells the two apart.
+            other = core.inverse_dynamics(qs, vs, ad, friction_velocity=v if vf is vd else vd)
+            assert np.abs(other - ref).max() > 1e-3
     finally:
         h.close()
