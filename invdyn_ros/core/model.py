@@ -535,6 +535,16 @@ class RobotModel(VelocityTerms):
         """Raise for a kernel that answered a non-finite result (the joint-terms kernels)."""
         cls._fail(NonFiniteResult(), what)
 
+    def kernel_arrays(self) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+        """
+        Return the packed arrays ``inverse_dynamics`` hands its compiled kernels (read only).
+
+        (bodies, context, joint terms or None), for compiled callers that run the same kernels
+        (invdyn_node's native path): ``kernels.dynamics._rnea_body(bodies, context, ...)`` then
+        ``kernels.joint_terms.add_one(joint_terms, ...)`` is this model's τ for one state.
+        """
+        return self._fb, self._ctx, self._jt
+
     def friction_torques(self, v: ArrayLike) -> np.ndarray:
         """Return τ_f(v) = coulomb·tanh(v/velocity_scale) + viscous·v + offset, (n,) or (N, n)."""
         v = self._state(v, 'v')

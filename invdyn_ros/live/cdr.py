@@ -283,6 +283,8 @@ class Template:
 
     def __init__(self, buf: bytearray, offset: int, n: int, stamped: bool) -> None:
         self.buf = buf
+        self.offset = offset
+        """Byte offset of the first value."""
         self.values = np.frombuffer(buf, dtype='<f8', count=n, offset=offset)
         self.stamped = stamped
 

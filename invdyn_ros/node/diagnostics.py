@@ -7,7 +7,7 @@ is shared by both threads and guarded by a lock. Times are time.monotonic() seco
 """
 import threading
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
@@ -30,6 +30,8 @@ class Activity:
         self._warned: Dict[str, Tuple[float, int]] = {}
         self._lock = threading.Lock()
         self._prev = (time.monotonic(), dict(self.counts), 0)
+        self.native: Optional[Callable[[], Tuple[int, int, Optional[float]]]] = None
+        """The compiled path's (joint states, torques, last receipt [s]), counted apart."""
 
     def refuse(self, key: str, now: float) -> Optional[int]:
         """
@@ -51,7 +53,13 @@ class Activity:
         """Return the status since the previous call: rates, ages, refusals, the model."""
         prev_t, prev_counts, prev_total = self._prev
         dt = max(now - prev_t, 1e-9)
-        counts = dict(self.counts)
+        counts, last = dict(self.counts), dict(self.last)
+        if self.native is not None:
+            js, answered, received = self.native()
+            counts['joint_states'] += js
+            counts['feedforward_torques'] += answered
+            if received is not None and (last['joint_states'] or 0.0) < received:
+                last['joint_states'] = received
         with self._lock:
             rejected = dict(self.rejected)
         total = sum(rejected.values())
@@ -59,7 +67,7 @@ class Activity:
         values = [KeyValue(key=f'{k} rate [Hz]', value=f'{(counts[k] - prev_counts[k]) / dt:.1f}')
                   for k in RATES]
         values += [KeyValue(key=f'{k} age [s]', value='never' if t is None else f'{now - t:.3f}')
-                   for k, t in self.last.items()]
+                   for k, t in last.items()]
         values.append(KeyValue(key='rejected total', value=str(total)))
         values += [KeyValue(key=f'rejected {k}', value=str(c))
                    for k, c in sorted(rejected.items())]
@@ -70,7 +78,7 @@ class Activity:
         values.append(KeyValue(key='model warnings', value=str(len(fixups))))
         values += [KeyValue(key=f'model warning {i}', value=text)
                    for i, text in enumerate(fixups, start=1)]
-        last_js = self.last['joint_states']
+        last_js = last['joint_states']
         if cfg is None:
             level, text = DiagnosticStatus.ERROR, 'no robot model: waiting for robot_description'
         elif total > prev_total:

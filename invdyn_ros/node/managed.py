@@ -88,6 +88,7 @@ class ManagedInverseDynamicsNode(InverseDynamicsNode, LifecycleNode):
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Stop publishing, then drop the input subscriptions."""
         self._active = False
+        self._close_native()
         for sub in self._subs:
             self.destroy_subscription(sub)
         self._subs = []
@@ -119,6 +120,7 @@ class ManagedInverseDynamicsNode(InverseDynamicsNode, LifecycleNode):
             self._observer_pubs = {}
         self._configured = False
         self.path.config = None
+        self.path.answered = None
         if self.observer is not None:
             self.observer.reset()
 

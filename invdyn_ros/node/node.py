@@ -28,7 +28,7 @@ from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
-from invdyn_ros.node import params
+from invdyn_ros.node import native_path, params
 from invdyn_ros.node.diagnostics import Activity, inputs_status, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -115,8 +115,16 @@ class InverseDynamicsNode(Node):
             raise StartupError(f'bad parameter: {settings}')
         self._settings = settings
         self._pending = None
+        try:
+            self.hot_path = native_path.choose()
+        except ValueError as err:
+            raise StartupError(str(err)) from None
         self.activity = Activity(WARN_PERIOD)
         self.path = TorquePath(self.activity, self._reject, self._publish)
+        # The torque path's callbacks run one at a time: the compiled path's hot thread and the
+        # executor's hold this lock around them (node/native_path.py).
+        self.hot_lock = threading.Lock()
+        self._native: Optional[native_path.NativeJointStates] = None
         self.observer = None
         if settings.observer_enabled:
             self.observer = self.path.observer = ObserverPath(self._publish_observer)
@@ -196,20 +204,62 @@ class InverseDynamicsNode(Node):
         stream = QoSProfile(depth=STREAM_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         quiet_sub = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False),
                      'callback_group': self.hot_group, 'raw': True}
-        return [
-            self.create_subscription(JointState, 'joint_states', self.path.joint_state, stream,
-                                     callback_group=self.hot_group, raw=True),
+        path = self.path
+        if self.hot_path == 'native':
+            self._native = native_path.create(self, path, stream, self.hot_lock)
+        subs = []
+        if self._native is None:
+            self.hot_path = 'python'
+            subs.append(self.create_subscription(JointState, 'joint_states', path.joint_state,
+                                                 stream, callback_group=self.hot_group,
+                                                 raw=True))
+        self.get_logger().info(f'hot path: {self.hot_path}')
+        self.activity.native = self._native.counts if self._native is not None else None
+        return subs + [
             self.create_subscription(JointTrajectory, 'desired_accelerations',
-                                     self.path.accelerations, qos, **quiet_sub),
-            self.create_subscription(WrenchStamped, 'tip_wrench', self.path.wrench, qos,
-                                     **quiet_sub)] + self._gravity_subscription(qos)
+                                     self._serialised(path.accelerations), qos, **quiet_sub),
+            self.create_subscription(WrenchStamped, 'tip_wrench', self._serialised(path.wrench),
+                                     qos, **quiet_sub)] + self._gravity_subscription(qos)
+
+    def _serialised(self, callback: Callable) -> Callable:
+        """Return ``callback`` run under the hot lock, the compiled path updated after it."""
+        if self._native is None:
+            return callback
+
+        def run(*args) -> None:
+            with self.hot_lock:
+                callback(*args)
+                self._sync()
+        return run
+
+    def _sync(self) -> None:
+        native = self._native
+        if native is not None:
+            native.sync()
+
+    def _close_native(self) -> None:
+        native, self._native = self._native, None
+        if native is not None:
+            native.close()
+            self.activity.native = None
+
+    @property
+    def native(self) -> Optional[native_path.NativeJointStates]:
+        """Return the compiled joint_states path, None while the Python path (or none) runs."""
+        return getattr(self, '_native', None)
+
+    def publisher_pointer(self, which: str) -> int:
+        """Return the rcl_publisher_t address of 'torques' or 'command' (0: none)."""
+        pub = self._pub if which == 'torques' else self._cmd_pub
+        return 0 if pub is None else int(pub.handle.pointer)
 
     def _gravity_subscription(self, qos: QoSProfile) -> list:
         # Low rate: a plain (deserialising) subscription.
         topic = self._settings.gravity_topic
         if not topic:
             return []
-        return [self.create_subscription(Vector3Stamped, topic, self._on_gravity, qos,
+        return [self.create_subscription(Vector3Stamped, topic,
+                                         self._serialised(self._on_gravity), qos,
                                          callback_group=self.hot_group)]
 
     def _start(self) -> None:
@@ -230,6 +280,8 @@ class InverseDynamicsNode(Node):
     def _install(self, cfg: Config, source: str) -> None:
         old = self.path.config
         self.path.install(cfg)  # one reference: the torque path sees the old or the new, whole
+        with self.hot_lock:
+            self._sync()
         if self._freeze_gc:
             gc.freeze()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
@@ -347,6 +399,8 @@ class InverseDynamicsNode(Node):
         if stop is not None:
             stop.set()
             self._diag_thread.join()
+        if getattr(self, '_native', None) is not None:
+            self._close_native()
         self.stop_builds()
         super().destroy_node()
 
@@ -367,6 +421,10 @@ class InverseDynamicsNode(Node):
                     self.get_logger().error(f'diagnostics failed: {err!r}')
 
     def _publish_diagnostics(self) -> None:
+        native = self._native
+        if native is not None:
+            for text in native.check_publishers():
+                self.get_logger().warning(text)
         now = time.monotonic()
         name = self.get_fully_qualified_name()
         status = self.activity.status(name, self.config, now)

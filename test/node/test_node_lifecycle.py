@@ -66,9 +66,11 @@ class Managed(Harness):
         return future.result().current_state.label
 
     def input_subscriptions(self):
-        """Return the node's subscriptions to its three inputs (by the node's entity list)."""
-        return [s for s in self.node.subscriptions
-                if s.topic_name.rsplit('/', 1)[-1] in INPUTS]
+        """Return the node's subscriptions to its three inputs (rclpy's, and the native one)."""
+        found = [s.topic_name.rsplit('/', 1)[-1] for s in self.node.subscriptions]
+        if self.node.native is not None:
+            found.append('joint_states')
+        return [name for name in found if name in INPUTS]
 
     def send_effort(self, stamp, tau) -> None:
         """Publish a state at ``Q`` with measured effort ``tau`` and the given stamp."""

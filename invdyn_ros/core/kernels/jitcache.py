@@ -17,6 +17,7 @@ each kernel's cache is read on its first call.
 import hashlib
 from pathlib import Path
 import threading
+from typing import Optional, Sequence
 
 STAMP_NAME = 'invdyn_kernels.sha256'
 KERNELS_DIR = Path(__file__).resolve().parent
@@ -26,15 +27,23 @@ _lock = threading.Lock()
 _checked = False
 
 
-def invalidate_stale_cache(package_dir: Path) -> bool:
-    """Delete cached kernels in ``package_dir/__pycache__`` if the sources changed; say if so."""
+def invalidate_stale_cache(package_dir: Path, modules: Optional[Sequence[str]] = None,
+                           depends: Sequence[Path] = ()) -> bool:
+    """
+    Delete cached kernels in ``package_dir/__pycache__`` if the sources changed; say if so.
+
+    ``modules`` (default: every module of ``package_dir``) are the kernel modules whose cache is
+    dropped; the hash covers them and the files in ``depends`` (kernels they compile in).
+    """
     sources = sorted(package_dir.glob('*.py'))
+    if modules is not None:
+        sources = [path for path in sources if path.stem in modules]
     digest = hashlib.sha256()
-    for path in sources:
+    for path in [*sources, *sorted(depends)]:
         digest.update(path.name.encode() + b'\0' + path.read_bytes())
-    modules = {path.stem for path in sources}
+    names = {path.stem for path in sources}
     cache_dir = package_dir / '__pycache__'
-    stamp = cache_dir / STAMP_NAME
+    stamp = cache_dir / (STAMP_NAME if modules is None else f'{"+".join(sorted(names))}.sha256')
     try:
         if stamp.read_text() == digest.hexdigest():
             return False
@@ -43,7 +52,7 @@ def invalidate_stale_cache(package_dir: Path) -> bool:
     try:
         cache_dir.mkdir(exist_ok=True)
         for path in cache_dir.iterdir():
-            if path.suffix in ('.nbi', '.nbc') and path.name.split('.')[0] in modules:
+            if path.suffix in ('.nbi', '.nbc') and path.name.split('.')[0] in names:
                 path.unlink()
         stamp.write_text(digest.hexdigest())
     except OSError:

@@ -1,0 +1,369 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node's joint_states subscription answered by compiled code on the DDS thread.
+
+The subscription is rcl's (created through rclpy's C binding, not added to any executor) and
+its on-new-message callback is :data:`invdyn_ros.node.native_kernel.on_joint_states`. Per joint
+state no Python runs, no thread wakes and nothing allocates while the *fast context* holds: the
+configuration in use with the layout of the last message Python answered the plain way (every
+model joint named, little-endian), no trajectory, no observer, all feed-forward terms, the held
+accelerations and tip wrench copied in with their deadlines. Everything else — the first message
+of a layout, a refusal, a trajectory, a partial state, the observer — is queued in a ring of
+taken messages and answered by :class:`invdyn_ros.live.torque_path.TorquePath` on this module's
+hot thread, in arrival order, with the same keys, counters and warnings as before. After each
+input Python handles, :meth:`NativeJointStates.sync` rewrites the fast context under the
+callback's mutex (or turns it off), so a message sees one configuration whole.
+
+``INVDYN_HOT_PATH=python`` (or an rcl without message callbacks, or no numba) keeps the plain
+rclpy subscription; the node logs which path runs.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+from pathlib import Path
+import threading
+from typing import Any, Dict, List, Optional, Tuple
+
+from invdyn_ros.live.torque_path import TorquePath
+from invdyn_ros.node import rcl_ffi
+import numpy as np
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.type_support import check_is_valid_msg_type
+from sensor_msgs.msg import JointState
+
+ENV = 'INVDYN_HOT_PATH'
+KINDS = ('native', 'python')
+RING = 1024
+"""Taken messages Python may fall behind by before the rest wait in rcl's queue."""
+SLOT_CAPACITY = 512
+"""Initial bytes of a ring slot; rmw grows it for a longer message."""
+_NS = 1_000_000_000
+
+
+def choose() -> str:
+    """Return the hot path asked for by $INVDYN_HOT_PATH (default native); ValueError if bad."""
+    kind = os.environ.get(ENV, '') or 'native'
+    if kind not in KINDS:
+        raise ValueError(f'{ENV}={kind!r}: expected {" or ".join(KINDS)}')
+    return kind
+
+
+def _kernel():
+    """Import the compiled callback, its cache checked against the kernels it compiles in."""
+    from invdyn_ros.core.kernels import jit, jitcache
+    if not jit.JIT:
+        raise rcl_ffi.Unavailable('numba is missing or disabled (NUMBA_DISABLE_JIT)')
+    jitcache.invalidate_stale_cache(Path(__file__).resolve().parent, modules=('native_kernel',),
+                                    depends=sorted(jitcache.KERNELS_DIR.glob('*.py')))
+    from invdyn_ros.node import native_kernel
+    return native_kernel
+
+
+def _address(array: np.ndarray) -> int:
+    return int(array.ctypes.data)
+
+
+def _deadline(received: float, timeout: float) -> int:
+    return max(0, int((received + timeout) * _NS))
+
+
+class NativeJointStates:
+    """The joint_states subscription of ``node`` on the compiled callback, or Unavailable."""
+
+    def __init__(self, node: Any, path: TorquePath, qos: QoSProfile,
+                 hot_lock: threading.Lock) -> None:
+        self._rcl = rcl = rcl_ffi.bind()
+        self._k = k = _kernel()
+        self._node, self._path, self.hot_lock = node, path, hot_lock
+        self._logger = node.get_logger()
+        self._table = T = np.zeros(k.TABLE_SIZE, np.uint64)
+        self._mutex = np.zeros(64, np.uint8)            # PTHREAD_MUTEX_INITIALIZER is zeros
+        self._mutex_address, self._table_address = _address(self._mutex), _address(T)
+        self._pump = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_size_t)(
+            k.on_joint_states.address)
+        self._timespec = np.zeros(2, np.int64)
+        self._slots = (rcl_ffi.SerializedMessage * RING)()
+        for slot in self._slots:
+            rcl.serialized(slot, SLOT_CAPACITY)
+        self._efd = os.eventfd(0)
+        self._stopping = False
+        self._sync_lock = threading.Lock()
+        self._key: Tuple[int, ...] = ()
+        self._inputs: Tuple[int, ...] = ()
+        self._objects: Tuple[Any, ...] = ()
+        self._keep: Dict[str, Any] = {}
+        check_is_valid_msg_type(JointState)
+        with node.handle:
+            self._sub = _rclpy.Subscription(node.handle, JointState, 'joint_states',
+                                            qos.get_c_qos_profile())
+        # No QoS-event handlers: waiting on this reader's events in a wait set wakes on every
+        # message the callback takes (measured: a busy executor thread). The graph is checked
+        # instead, in the diagnostics thread (:meth:`check_publishers`).
+        self._qos = qos
+        self._warned: set = set()
+        a = rcl.addr
+        for word, value in ((k.F_TAKE, a['take']), (k.F_PUBLISH, a['publish']),
+                            (k.F_TRYLOCK, a['trylock']), (k.F_UNLOCK, a['unlock']),
+                            (k.F_CLOCK, a['clock']), (k.F_MEMCPY, a['memcpy']),
+                            (k.F_NOTIFY, a['notify']), (k.H_SUB, self._sub.pointer),
+                            (k.H_MUTEX, _address(self._mutex)), (k.H_EVENTFD, self._efd),
+                            (k.H_TIMESPEC, _address(self._timespec)),
+                            (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING)):
+            T[word] = value
+        self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
+        self._thread.start()
+        try:
+            rcl.set_callback(self._sub.pointer, k.on_joint_states.address, _address(T))
+        except rcl_ffi.Unavailable:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------------ counters
+    def counts(self) -> Tuple[int, int, Optional[float]]:
+        """Return (joint states, torques answered) by the compiled path, last receipt [s]."""
+        T, k = self._table, self._k
+        last = int(T[k.C_LAST_NS])
+        slow = int(T[k.R_HEAD])  # queued for Python, which counts those itself
+        return (int(T[k.C_TAKEN]) - slow, int(T[k.C_ANSWERED]),
+                last / _NS if last else None)
+
+    @property
+    def publish_failures(self) -> int:
+        """Return how many compiled publishes rcl refused."""
+        return int(self._table[self._k.C_PUBLISH_FAILED])
+
+    def check_publishers(self) -> List[str]:
+        """
+        Return a warning for each new joint_states publisher this subscription cannot hear.
+
+        What rclpy's default QoS-event handlers say: a best-effort publisher (this reader is
+        reliable), or another message type.
+        """
+        found = []
+        node = self._node
+        for info in node.get_publishers_info_by_topic(node.resolve_topic_name('joint_states')):
+            gid = bytes(info.endpoint_gid)
+            if gid in self._warned:
+                continue
+            policy = ''
+            if info.topic_type != 'sensor_msgs/msg/JointState':
+                policy = f'TYPE ({info.topic_type})'
+            elif (info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                  and self._qos.reliability == ReliabilityPolicy.RELIABLE):
+                policy = 'RELIABILITY'
+            if policy:
+                self._warned.add(gid)
+                found.append("New publisher discovered on topic 'joint_states', offering "
+                             'incompatible QoS. No messages will be received from it. Last '
+                             f'incompatible policy: {policy}')
+        return found
+
+    # ------------------------------------------------------------------ the hot thread
+    def _locked(self) -> '_Mutex':
+        return _Mutex(self)
+
+    def _run(self) -> None:
+        while True:
+            try:
+                os.eventfd_read(self._efd)
+            except OSError:
+                return
+            if self._stopping:
+                return
+            try:
+                self._drain()
+            except Exception as err:  # noqa: B902 - a bug must not end the hot thread
+                self._logger.error(f'joint state handling failed: {err!r}')
+
+    def _drain(self) -> None:
+        T, k, cap = self._table, self._k, RING
+        while not self._stopping:
+            with self._locked():
+                head, tail = int(T[k.R_HEAD]), int(T[k.R_TAIL])
+                if head == tail:
+                    T[k.R_BLOCKED] = 0
+                    return
+                slot = self._slots[tail % cap]
+                buf = ctypes.string_at(slot.buffer, slot.buffer_length)
+            with self.hot_lock:
+                self._path.joint_state(buf)
+                self.sync()
+            # Only now is the slot free: until then the compiled path queues behind it.
+            with self._locked():
+                T[k.R_TAIL] = tail + 1
+
+    # ------------------------------------------------------------------ the fast context
+    def sync(self) -> None:
+        """Rewrite the compiled path's context from the torque path's state (any thread)."""
+        path = self._path
+        structure = (path.config, path.answered, path._traj, path.observer)
+        inputs = (path._acc, path._wrench)
+        key, held = tuple(map(id, structure)), tuple(map(id, inputs))
+        with self._sync_lock:
+            if key == self._key and held == self._inputs:
+                return
+            T = self._table
+            if key == self._key and self._keep:   # new held inputs only: two small copies
+                with self._locked():
+                    for word, value in self._held_inputs(self._keep).items():
+                        T[word] = value
+            else:
+                words, keep = self._context(*structure[:2])
+                with self._locked():
+                    if words is None:
+                        T[self._k.X_ON] = 0
+                    else:
+                        for word, value in words.items():
+                            T[word] = value
+                        T[self._k.X_ON] = 1
+                # Old arrays go only now: the callback reads them under the mutex alone.
+                self._keep = keep
+            self._key, self._inputs, self._objects = key, held, structure + inputs
+
+    def _context(self, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
+        path, k = self._path, self._k
+        if (cfg is None or answered is None or answered[0] is not cfg
+                or path._traj is not None or path.observer is not None
+                or not cfg.terms.full):
+            return None, {}
+        entry = answered[1]
+        layout = entry.layout
+        if layout.order != '<' or entry.take is None or entry.record.size:
+            return None, {}
+        model = cfg.terms.model
+        fb, ctx, jt = model.kernel_arrays()
+        n, nb = cfg.q.size, fb.shape[0]
+        keep: Dict[str, Any] = {
+            'expect': np.frombuffer(bytes(answered[2]), np.uint8).copy(),
+            'spans': np.array([(a, b) for a, b, _ in layout.spans], np.int64).reshape(-1, 2),
+            'take': np.ascontiguousarray(entry.take, np.int64),
+            'inpos': np.zeros(max(entry.position.count, 1)),
+            'invel': np.zeros(max(entry.velocity.count, 1)),
+            'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'azero': np.zeros(n),
+            'wzero': np.zeros(6), 'a': np.zeros(n), 'w': np.zeros(6),
+            'R': np.zeros((nb, 3, 3)), 'p': np.zeros((nb, 3)), 'Vs': np.zeros((nb, 6)),
+            'Vd': np.zeros((nb, 6)), 'F': np.zeros((nb, 6)), 'Ps': np.zeros(6),
+            'fb': fb, 'ctx': ctx, 'jt': jt,
+            'outidx': np.ascontiguousarray(cfg.out_index, np.int64),
+            'out': np.zeros(len(cfg.joints)),
+        }
+        words = {
+            k.X_SIZE: layout.size, k.X_EXPECT: _address(keep['expect']),
+            k.X_SPANS: _address(keep['spans']), k.X_NSPANS: keep['spans'].shape[0],
+            k.X_POS: entry.position.offset, k.X_NPOS: entry.position.count,
+            k.X_VEL: entry.velocity.offset, k.X_NVEL: entry.velocity.count,
+            k.X_TAKE: _address(keep['take']), k.X_N: n,
+            k.X_FB: _address(fb), k.X_NB: nb, k.X_FBW: fb.shape[1], k.X_CTX: _address(ctx),
+            k.X_NCTX: ctx.size, k.X_JT: 0 if jt is None else _address(jt),
+            k.X_JTW: 0 if jt is None else jt.shape[1],
+            k.X_OUTIDX: _address(keep['outidx']), k.X_NOUT: len(cfg.joints),
+            k.X_OUT: _address(keep['out']),
+            k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0,
+        }
+        for name, word in (('inpos', k.X_INPOS), ('invel', k.X_INVEL), ('q', k.X_Q),
+                           ('v', k.X_V), ('tau', k.X_TAU), ('azero', k.X_AZERO),
+                           ('wzero', k.X_WZERO), ('a', k.X_A), ('w', k.X_W), ('R', k.X_R),
+                           ('p', k.X_P), ('Vs', k.X_VS), ('Vd', k.X_VD), ('F', k.X_F),
+                           ('Ps', k.X_PS)):
+            words[word] = _address(keep[name])
+        keep['cfg'] = cfg
+        words.update(self._held_inputs(keep))
+        for name, template, buf_word, off_word, msg_word in (
+                ('out', cfg.torques, k.X_OUTBUF, k.X_OUTOFF, k.X_OUTMSG),
+                ('cmd', cfg.command, k.X_CMDBUF, k.X_CMDOFF, k.X_CMDMSG)):
+            if template is None:
+                words[msg_word] = 0
+                continue
+            data = np.frombuffer(bytes(template.buf), np.uint8).copy()
+            message = rcl_ffi.SerializedMessage()
+            self._rcl.borrowed(message, _address(data), data.size)
+            keep[name + 'buf'], keep[name + 'msg'] = data, message
+            words[buf_word], words[off_word] = _address(data), template.offset
+            words[msg_word] = ctypes.addressof(message)
+            if name == 'out':
+                words[k.X_OUTLEN] = data.size
+        words[k.H_PUB] = self._node.publisher_pointer('torques')
+        words[k.H_CMD] = self._node.publisher_pointer('command')
+        return words, keep
+
+    def _held_inputs(self, keep: Dict[str, Any]) -> Dict[int, int]:
+        """
+        Copy the held θ̈_d and tip wrench into ``keep``'s arrays; return their words.
+
+        The caller holds the mutex once the callback can see those arrays.
+        """
+        path, k, cfg = self._path, self._k, keep['cfg']
+        words = {k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0}
+        settings = cfg.settings
+        acc = path._acc
+        if acc is not None and acc[1] is cfg.base_model:
+            np.copyto(keep['a'], acc[2])
+            words[k.X_A_UNTIL] = _deadline(acc[0], settings.acceleration_timeout)
+        wrench = path._wrench
+        if wrench is not None and wrench[1] is cfg.base_model:
+            words[k.X_W_UNTIL] = _deadline(wrench[0], settings.wrench_timeout)
+            if wrench[2] is None:
+                np.copyto(keep['w'], wrench[3])
+                words[k.X_W_MODE] = k.W_TIP
+            else:
+                words[k.X_W_MODE] = k.W_PYTHON
+        return words
+
+    # ------------------------------------------------------------------ teardown
+    def close(self) -> None:
+        """Stop the callback, then the hot thread; destroy the subscription (idempotent)."""
+        if self._stopping:
+            return
+        self._stopping = True
+        try:
+            self._rcl.set_callback(self._sub.pointer, None, 0)
+        except rcl_ffi.Unavailable:
+            pass
+        with self._locked():   # a callback still running finishes first
+            self._table[self._k.X_ON] = 0
+        os.eventfd_write(self._efd, 1)
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
+        self._sub.destroy_when_not_in_use()
+        os.close(self._efd)
+        for slot in self._slots:
+            self._rcl.release(slot)
+
+
+class _Mutex:
+    """
+    ``with``: the callback's pthread mutex, taken from Python (the GIL released meanwhile).
+
+    On leaving, a callback that found the mutex taken (R_PENDING) is run again here, with the GIL
+    released (ctypes), so that its messages do not wait for the next one.
+    """
+
+    __slots__ = ('_path',)
+
+    def __init__(self, path: NativeJointStates) -> None:
+        self._path = path
+
+    def __enter__(self) -> None:
+        path = self._path
+        path._rcl.mutex_lock(path._mutex_address)
+
+    def __exit__(self, *exc: object) -> None:
+        path = self._path
+        path._rcl.mutex_unlock(path._mutex_address)
+        if path._table[path._k.R_PENDING] and not path._stopping:
+            path._pump(path._table_address, 0)
+
+
+def create(node: Any, path: TorquePath, qos: QoSProfile,
+           hot_lock: threading.Lock) -> Optional[NativeJointStates]:
+    """Return the native subscription, or None (logged) where this process cannot run it."""
+    try:
+        return NativeJointStates(node, path, qos, hot_lock)
+    except rcl_ffi.Unavailable as err:
+        node.get_logger().warning(f'hot path: python ({err})')
+        return None
+
+
+__all__: List[str] = ['ENV', 'KINDS', 'NativeJointStates', 'choose', 'create']

@@ -1,0 +1,131 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+The few C functions of rcl, rcutils and libc that the native joint-state path calls (ctypes).
+
+They are the libraries rclpy itself runs on, found where rclpy loaded them: nothing is built or
+downloaded. :func:`bind` answers :class:`Rcl` (function addresses for the compiled callback,
+callables for Python) or raises :class:`Unavailable` saying what is missing; the node then runs
+the Python path. The structures are those of rcutils (``rcutils_uint8_array_t``, which is
+``rcl_serialized_message_t``, and ``rcutils_allocator_t``), stable since ROS 2 Dashing.
+"""
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+from typing import Dict, Optional
+
+__all__ = ['Rcl', 'SerializedMessage', 'Unavailable', 'bind']
+
+
+class Unavailable(RuntimeError):
+    """This process cannot run the native path; the message says why."""
+
+
+class Allocator(ctypes.Structure):
+    """rcutils_allocator_t: allocate, deallocate, reallocate, zero_allocate, state."""
+
+    _fields_ = [(name, ctypes.c_void_p)
+                for name in ('allocate', 'deallocate', 'reallocate', 'zero_allocate', 'state')]
+
+
+class SerializedMessage(ctypes.Structure):
+    """rcutils_uint8_array_t (rcl_serialized_message_t): one message's CDR bytes."""
+
+    _fields_ = [('buffer', ctypes.c_void_p), ('buffer_length', ctypes.c_size_t),
+                ('buffer_capacity', ctypes.c_size_t), ('allocator', Allocator)]
+
+
+def _loaded_libraries() -> Dict[str, str]:
+    """Return {file name: path} of the shared libraries this process has mapped."""
+    found: Dict[str, str] = {}
+    for line in Path('/proc/self/maps').read_text().splitlines():
+        path = line.split(maxsplit=5)[-1] if line.count(' ') >= 5 else ''
+        if path.startswith('/') and '.so' in path:
+            found.setdefault(Path(path).name, path)
+    return found
+
+
+def _library(loaded: Dict[str, str], name: str) -> ctypes.CDLL:
+    path = loaded.get(name)
+    if path is None:
+        raise Unavailable(f'{name} is not loaded in this process (rclpy not imported?)')
+    return ctypes.CDLL(path)
+
+
+def _address(function) -> int:
+    return int(ctypes.cast(function, ctypes.c_void_p).value or 0)
+
+
+class Rcl:
+    """The bound functions: ``addr`` for the compiled callback, Python callables for the rest."""
+
+    def __init__(self) -> None:
+        import rclpy  # noqa: F401 - maps librcl and librcutils into the process
+        loaded = _loaded_libraries()
+        rcl = _library(loaded, 'librcl.so')
+        rcutils = _library(loaded, 'librcutils.so')
+        libc = ctypes.CDLL(None)
+        try:
+            self.addr = {
+                'take': _address(rcl.rcl_take_serialized_message),
+                'publish': _address(rcl.rcl_publish_serialized_message),
+                'trylock': _address(libc.pthread_mutex_trylock),
+                'unlock': _address(libc.pthread_mutex_unlock),
+                'clock': _address(libc.clock_gettime),
+                'memcpy': _address(libc.memcpy),
+                'notify': _address(libc.eventfd_write),
+            }
+            self._set_callback = rcl.rcl_subscription_set_on_new_message_callback
+            self._array_init = rcutils.rcutils_uint8_array_init
+            self._array_fini = rcutils.rcutils_uint8_array_fini
+            self._default_allocator = rcutils.rcutils_get_default_allocator
+        except AttributeError as err:
+            raise Unavailable(f'the rcl C API lacks a function: {err}') from None
+        self._set_callback.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        self._set_callback.restype = ctypes.c_int32
+        self._array_init.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+        self._array_init.restype = ctypes.c_int32
+        self._array_fini.argtypes = [ctypes.c_void_p]
+        self._array_fini.restype = ctypes.c_int32
+        self._default_allocator.restype = Allocator
+        self._default_allocator.argtypes = []
+        # Python's side of the mutex the compiled callback holds; ctypes releases the GIL
+        # while it waits, so the callback (which never needs the GIL) cannot deadlock with it.
+        self.mutex_lock = libc.pthread_mutex_lock
+        self.mutex_unlock = libc.pthread_mutex_unlock
+        for f in (self.mutex_lock, self.mutex_unlock):
+            f.argtypes, f.restype = [ctypes.c_void_p], ctypes.c_int
+
+    def set_callback(self, subscription: int, callback: Optional[int], user_data: int) -> None:
+        """Set (or with None clear) rcl's on-new-message callback of ``subscription``."""
+        ret = self._set_callback(subscription, callback, user_data if callback else None)
+        if ret != 0:
+            raise Unavailable(f'rcl_subscription_set_on_new_message_callback failed ({ret}): '
+                              'this RMW has no message callbacks')
+
+    def serialized(self, message: SerializedMessage, capacity: int) -> None:
+        """Initialise ``message`` with ``capacity`` bytes from rcutils' allocator."""
+        allocator = self._default_allocator()
+        if self._array_init(ctypes.addressof(message), capacity, ctypes.byref(allocator)) != 0:
+            raise MemoryError(f'rcutils_uint8_array_init({capacity}) failed')
+
+    def release(self, message: SerializedMessage) -> None:
+        """Free what :meth:`serialized` (or a take that grew it) allocated."""
+        if message.buffer:
+            self._array_fini(ctypes.addressof(message))
+
+    def borrowed(self, message: SerializedMessage, address: int, size: int) -> None:
+        """Point ``message`` at ``size`` bytes owned elsewhere (a message to publish)."""
+        message.buffer, message.buffer_length, message.buffer_capacity = address, size, size
+        message.allocator = self._default_allocator()
+
+
+_bound: Optional[Rcl] = None
+
+
+def bind() -> Rcl:
+    """Return the process's :class:`Rcl` (bound once), or raise :class:`Unavailable`."""
+    global _bound
+    if _bound is None:
+        _bound = Rcl()
+    return _bound
