@@ -1,6 +1,11 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Every test here runs invdyn_node, once per executor kind it has (events and single-threaded).
+Every test here runs invdyn_node once per pass: each executor kind it has (events and
+single-threaded) with the compiled joint-state path, and events with the Python hot path.
+
+A pass sets $INVDYN_EXECUTOR and $INVDYN_HOT_PATH (read by in-process harnesses at node
+construction, inherited by node processes); its id names it: ``events``, ``single_threaded``,
+``events-python``. A test that is about the compiled path itself asks for ``native_only``.
 
 Without rclpy each module is skipped, with the reason. Not by a skip raised while this conftest
 loads: given as ``pytest test/node`` it loads before collection starts, and pytest aborts there.
@@ -32,22 +37,52 @@ def pytest_pycollect_makemodule(module_path, parent):
     return _SkippedModule.from_parent(parent, path=module_path)
 
 
-def _kinds():
+def _passes():
+    """Return the (executor kind, hot path) of each pass."""
     if not HAVE_RCLPY:
-        return ['none']
+        return [('none', 'none')]
     from invdyn_ros.node import executor as executors
-    return [k for k in executors.KINDS if k != 'events' or executors.events_available()]
+    kinds = [k for k in executors.KINDS if k != 'events' or executors.events_available()]
+    # The Python hot path on the executor invdyn_node prefers (the first one available).
+    return [(k, 'native') for k in kinds] + [(kinds[0], 'python')]
 
 
-@pytest.fixture(scope='module', params=_kinds())
-def executor_kind(request):
-    """Yield the executor kind of this pass: harnesses and node processes spin with it."""
+def _pass_id(run) -> str:
+    kind, hot = run
+    return kind if hot == 'native' else f'{kind}-{hot}'
+
+
+@pytest.fixture(scope='module', params=_passes(), ids=_pass_id)
+def node_pass(request):
+    """Yield (executor kind, hot path) of this pass: harnesses and node processes use both."""
     from invdyn_ros.node import executor as executors
+    from invdyn_ros.node import native_path
     import node_harness
+    kind, hot = request.param
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(node_harness, 'EXECUTOR', request.param)
-        patch.setenv(executors.ENV, request.param)  # inherited by the console script
+        patch.setattr(node_harness, 'EXECUTOR', kind)
+        patch.setenv(executors.ENV, kind)  # inherited by the console script
+        patch.setenv(native_path.ENV, hot)  # read at node construction, and inherited
         yield request.param
+
+
+@pytest.fixture(scope='module')
+def executor_kind(node_pass):
+    """Yield the executor kind of this pass."""
+    yield node_pass[0]
+
+
+@pytest.fixture(scope='module')
+def hot_path(node_pass):
+    """Yield the hot path this pass asks for ('native' or 'python')."""
+    yield node_pass[1]
+
+
+@pytest.fixture
+def native_only(hot_path):
+    """Skip a test about the compiled joint-state path on the Python pass."""
+    if hot_path != 'native':
+        pytest.skip(f'about the compiled joint-state path; this pass runs the {hot_path} one')
 
 
 @pytest.fixture
