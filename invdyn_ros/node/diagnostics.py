@@ -33,6 +33,22 @@ class Activity:
         self.native: Optional[Callable[[], Tuple[int, int, Optional[float]]]] = None
         """The compiled path's (joint states, torques, last receipt [s]), counted apart."""
 
+    def retire_native(self) -> None:
+        """
+        Fold the compiled path's counts into ours as it goes (a managed node's deactivate).
+
+        Without it the totals would fall back by what it answered, and the next status after
+        an activation would show negative rates.
+        """
+        native, self.native = self.native, None
+        if native is None:
+            return
+        js, answered, received = native()
+        self.counts['joint_states'] += js
+        self.counts['feedforward_torques'] += answered
+        if received is not None and (self.last['joint_states'] or 0.0) < received:
+            self.last['joint_states'] = received
+
     def refuse(self, key: str, now: float) -> Optional[int]:
         """
         Count a refusal under ``key`` (``topic/reason``).

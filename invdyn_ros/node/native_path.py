@@ -193,6 +193,11 @@ class NativeJointStates:
             # Only now is the slot free: until then the compiled path queues behind it.
             with self._locked():
                 T[k.R_TAIL] = tail + 1
+                if T[k.R_BLOCKED]:
+                    # The callback left messages in rcl's queue (the ring was full) and rcl
+                    # calls it again only for a new one: leaving the mutex takes them now.
+                    T[k.R_BLOCKED] = 0
+                    T[k.R_PENDING] = 1
 
     # ------------------------------------------------------------------ the fast context
     def sync(self) -> None:

@@ -241,7 +241,7 @@ class InverseDynamicsNode(Node):
         native, self._native = self._native, None
         if native is not None:
             native.close()
-            self.activity.native = None
+            self.activity.retire_native()  # its counts, final now, stay in the totals
 
     @property
     def native(self) -> Optional[native_path.NativeJointStates]:
