@@ -40,33 +40,39 @@ def core(xml: str) -> np.ndarray:
     return model.inverse_dynamics(np.array(Q), np.array(V), np.zeros(7))
 
 
-def paced(h: Harness, period: float = 0.001):
-    """Send the state (NAMES, Q, V) after ``period`` seconds; return its stamp."""
+def paced(h: Harness, names, period: float = 0.001):
+    """Send the state (Q, V) of ``names`` after ``period`` seconds; return its stamp."""
     time.sleep(period)
-    return h.send_state(NAMES, Q, V)
+    return h.send_state(names, Q, V)
 
 
 def test_answers_in_stamp_order_across_the_paths(arm, native_only):
     """
-    States at 1 kHz, sent without waiting: a layout new to the node, refused and odd ones.
+    Refused and odd states between compiled ones, and a layout new to the node, in order.
 
-    Python answers the first state while the next ones arrive: the compiled path must queue
-    them behind it (not overtake) until Python is done; the NaN state (refused by Python) and the state of
-    another layout (answered by Python, the context then moving to it) likewise.
+    While the test holds the hot lock (Python busy), the compiled path answers states of its
+    layout until a NaN one and one of another layout go to Python's ring; every state after
+    those must queue behind them, not overtake. Then states of a new layout at 1 kHz: Python
+    answers the first while the next ones arrive, the compiled path the later ones.
     """
-    arm.torques(NAMES[::-1], Q[::-1])   # the burst's layout is new
+    arm.torques(NAMES, Q, V)
     settle(arm)
     before, start = compiled(arm), len(arm.answers)
-    good = [paced(arm) for _ in range(12)]
-    bad = arm.send_state(NAMES, NAN_Q, V)
-    good += [paced(arm) for _ in range(12)]
-    good.append(arm.send_state(NAMES[::-1], Q[::-1], V[::-1]))   # odd: another layout
-    good += [paced(arm) for _ in range(12)]
+    with arm.node.hot_lock:
+        good = [arm.send_state(NAMES, Q, V) for _ in range(3)]
+        arm.wait(lambda: compiled(arm) == before + 3, 'compiled answers while Python is busy')
+        bad = arm.send_state(NAMES, NAN_Q, V)
+        good += [arm.send_state(NAMES, Q, V) for _ in range(3)]
+        good.append(arm.send_state(NAMES[::-1], Q[::-1], V[::-1]))   # odd: another layout
+        good += [arm.send_state(NAMES, Q, V) for _ in range(3)]
+        time.sleep(0.1)
+    new = NAMES[1:] + NAMES[:1]
+    good += [paced(arm, new) for _ in range(12)]
     arm.wait(lambda: all(s in arm.answers for s in good), 'every good state answered')
     settle(arm)
     assert list(arm.answers)[start:] == good, 'answers out of stamp order'
     assert bad not in arm.answers
-    assert compiled(arm) > before, 'the compiled path answered none of the burst'
+    assert compiled(arm) > before + 3, 'the compiled path answered none of the new layout'
 
 
 def state(stamp, q) -> JointState:

@@ -1,0 +1,54 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+invdyn_node as a process: the environment that keeps the Python hot path, over real DDS.
+
+``INVDYN_HOT_PATH=python`` asks for it; ``NUMBA_DISABLE_JIT=1`` leaves no compiled callback to
+run. Either way the node says 'hot path: python' and answers; a bad INVDYN_HOT_PATH stops it.
+"""
+import os
+import subprocess
+
+from invdyn_ros import RobotModel
+from node_harness import ARM, NAMES, Q
+import numpy as np
+import pytest
+from test_node_process import CONFIG, params_file, Peer, stop
+from tools.procs import ros_env, VENV_BIN
+
+
+def start(namespace: str, tmp_path, **env: str) -> subprocess.Popen:
+    """Start the console script for arm7 in ``namespace`` with ``env`` added."""
+    desc = params_file(tmp_path / 'desc.yaml', robot_description=ARM)
+    args = [str(VENV_BIN / 'invdyn_node'), '--ros-args', '-r', f'__ns:={namespace}',
+            '--params-file', str(CONFIG), '--params-file', str(desc)]
+    return subprocess.Popen(args, env=ros_env(**env), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize('env', [{'INVDYN_HOT_PATH': 'python'}, {'NUMBA_DISABLE_JIT': '1'}],
+                         ids=['INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
+def test_python_hot_path_from_the_environment(ros_context, tmp_path, native_only, env):
+    ns = f'/native_env{os.getpid()}_{sorted(env)[0].lower()}'
+    proc = start(ns, tmp_path, **env)
+    peer = Peer(ros_context, ns)
+    try:
+        answer = peer.first_answer(proc)
+    finally:
+        peer.close()
+        rc, out, err = stop(proc, 2)
+    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
+    assert list(answer.name) == NAMES
+    assert rc == 0, err
+    log = err + out
+    assert 'hot path: python' in log and 'hot path: native' not in log, log
+    if 'NUMBA_DISABLE_JIT' in env:
+        assert 'NUMBA_DISABLE_JIT' in log, log   # the reason is given
+
+
+def test_bad_hot_path_value_stops_the_node(tmp_path):
+    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
+                          'robot_description:=x'], env=ros_env(INVDYN_HOT_PATH='compiled'),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert "INVDYN_HOT_PATH='compiled'" in run.stderr + run.stdout, run.stderr
