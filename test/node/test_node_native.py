@@ -263,3 +263,30 @@ def test_effort_command_topic_on_the_compiled_path(module_context, model, native
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
     finally:
         h.close()
+
+
+def test_live_gravity_on_the_compiled_path(module_context, model, native_only):
+    from geometry_msgs.msg import Vector3Stamped
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP,
+                                          gravity_topic='imu/gravity'))
+    try:
+        pub = h.peer.create_publisher(Vector3Stamped, 'imu/gravity', 10)
+        h.wait(lambda: pub.get_subscription_count() > 0, 'the gravity subscription')
+        rng = np.random.default_rng(14)
+        for g in ([0.0, 0.0, -9.81], [1.2, -2.0, -9.5], [-3.0, 0.5, -9.2]):
+            msg = Vector3Stamped()
+            msg.vector.x, msg.vector.y, msg.vector.z = g
+            before = h.node.activity.counts.get('gravity', 0)
+            pub.publish(msg)
+            h.wait(lambda: h.node.activity.counts.get('gravity', 0) > before, 'gravity taken')
+            tilted = model.with_gravity(np.array(g))
+
+            def one():
+                q, v, _a = random_states(rng, ARM, model.joint_names)
+                tau = h.torques(NAMES, q, v)
+                np.testing.assert_allclose(tau, tilted.inverse_dynamics(q, v, np.zeros(7)),
+                                           rtol=0, atol=1e-12)
+            # A new model (its gravity): Python answers first, then the compiled path.
+            first_then_compiled(h, one, 3)
+    finally:
+        h.close()
