@@ -5,7 +5,8 @@ Every test here runs invdyn_node once per pass (executor kind, hot path).
 The passes: each executor kind it has (events and single-threaded) with the compiled
 joint-state path, and events with the Python hot path. A pass sets $INVDYN_EXECUTOR and
 $INVDYN_HOT_PATH (read by in-process harnesses at node construction, inherited by node
-processes); its id names it: ``events``, ``single_threaded``, ``events-python``. A test that is about the compiled path itself asks for ``native_only``.
+processes); its id names it: ``events``, ``single_threaded``, ``events-python``. A test
+that is about the compiled path itself asks for ``native_only``.
 
 Without rclpy each module is skipped, with the reason. Not by a skip raised while this conftest
 loads: given as ``pytest test/node`` it loads before collection starts, and pytest aborts there.
