@@ -67,13 +67,16 @@ def shuffled(rng, names, q, v, extra=()):
     return [names[i] for i in order], [qs[i] for i in order], [vs[i] for i in order]
 
 
-LAYOUTS = ('model_order', 'no_velocity', 'shuffled', 'extra_name')
+LAYOUTS = ('model_order', 'no_velocity', 'shuffled', 'extra_name', 'many_extra_names')
+EXTRA = {'extra_name': ('gripper_finger_joint',),
+         # About 3 kB: more than a ring slot's first buffer (rmw grows it on take).
+         'many_extra_names': tuple(f'conveyor_{i:03d}_belt_joint' for i in range(80))}
 
 
 @pytest.mark.parametrize('layout', LAYOUTS)
 def test_compiled_answers_equal_core_and_pinocchio(arm, model, oracle, native_only, layout):
     rng = np.random.default_rng(LAYOUTS.index(layout))
-    extra = ('gripper_finger_joint',) if layout == 'extra_name' else ()
+    extra = EXTRA.get(layout, ())
     zero = np.zeros(7)
 
     def one():
@@ -81,7 +84,7 @@ def test_compiled_answers_equal_core_and_pinocchio(arm, model, oracle, native_on
         if layout == 'no_velocity':
             v = zero
         names, qs, vs = NAMES, list(q), list(v)
-        if layout in ('shuffled', 'extra_name'):   # one permutation: one layout
+        if layout not in ('model_order', 'no_velocity'):   # one permutation: one layout
             names, qs, vs = shuffled(np.random.default_rng(1), NAMES, q, v, extra)
         tau = arm.torques(names, qs, [] if layout == 'no_velocity' else vs)
         np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, zero), rtol=0, atol=1e-12)
