@@ -48,6 +48,16 @@ class VelocityTerms:
     _batch_lock: ContextManager[Any]  # the batch kernels run one at a time
     _velocity_pack: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
 
+    def velocity_arrays(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        """
+        Return what the observer and tip-wrench kernels are handed (read only).
+
+        (packed bodies, gravity, T_tip_body⁻¹, joint terms ((0, 5) for none), tip body index),
+        for compiled callers running the same kernels as :meth:`observer_step` and
+        :meth:`tip_wrench_from_torques` (invdyn_node's native path).
+        """
+        return self._vpack() + (int(self._tip_body),)
+
     def _vpack(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Return (packed bodies, gravity, T_tip_body⁻¹, joint terms), built once."""
         if self._velocity_pack is None:  # (two threads racing here build the same arrays)

@@ -91,19 +91,24 @@ class MomentumObserver:
         self.reset_after = _reset_after(reset_after)
         self._reset_ns = math.inf if math.isinf(self.reset_after) else self.reset_after * 1e9
         self._memory = np.zeros((5, model.nq))   # p, u = τ_m − β, r of the last sample; scratch
-        self.restarts = 0
-        """How often a gap or a stamp going back started the observer over."""
+        self.clock = np.zeros(4, dtype=np.int64)
+        """The streaming state, in an array so that compiled code can step the same observer
+        (invdyn_node's native path): last stamp [ns], has a last stamp, ready, restarts."""
         self.reset()
+
+    @property
+    def restarts(self) -> int:
+        """How often a gap or a stamp going back started the observer over."""
+        return int(self.clock[3])
 
     def reset(self) -> None:
         """Forget the past: the next sample initialises (and answers None)."""
-        self._stamp: Optional[int] = None
-        self._ready = False
+        self.clock[1] = self.clock[2] = 0
 
     @property
     def estimate(self) -> Optional[np.ndarray]:
         """Return the last r (a copy), or None before the second sample since a (re)start."""
-        return self._memory[2].copy() if self._ready else None
+        return self._memory[2].copy() if self.clock[2] else None
 
     def update(self, stamp_ns: int, q: Any, v: Any, tau_measured: Any) -> Optional[np.ndarray]:
         """
@@ -114,15 +119,16 @@ class MomentumObserver:
         observer's state is then unchanged.
         """
         stamp = int(stamp_ns)
-        last = self._stamp
+        clock = self.clock
+        last = int(clock[0]) if clock[1] else None
         if last is not None and stamp == last:
             return self.estimate
         restart = last is None or stamp < last or stamp - last > self._reset_ns
         dt = 0.0 if last is None or restart else (stamp - last) * 1e-9
         r = self.model.observer_step(q, v, tau_measured, dt, self.gain, self._memory)
         if restart and last is not None:
-            self.restarts += 1
-        self._stamp, self._ready = stamp, not restart
+            clock[3] += 1
+        clock[0], clock[1], clock[2] = stamp, 1, 0 if restart else 1
         return None if restart else r.copy()
 
 
@@ -207,7 +213,8 @@ class CollisionMonitor:
         self._limit = np.where(self.thresholds > 0.0, self.thresholds, np.inf)
         self._hold = self.release * self._limit
         self.active = np.zeros(len(self.joint_names), dtype=bool)
-        self._any = False
+        """Joints in collision now; written in place (compiled code shares it)."""
+        self._any = np.zeros(1, dtype=np.uint8)
         self.counts = np.zeros(len(self.joint_names), dtype=np.int64)
         self.last: Optional[Crossing] = None
 
@@ -220,11 +227,11 @@ class CollisionMonitor:
         """Take one r (n,) (None: observer initialising, no collision); return the onsets."""
         if r is None:
             self.active[:] = False
-            self._any = False
+            self._any[0] = 0
             return []
         mag = np.abs(r)
         now = mag > self._limit        # exceeding(), written out for the per-sample path
-        if not self._any:
+        if not self._any[0]:
             if not now.any():
                 return []
             onsets = [Crossing(int(stamp_ns), int(j), float(r[j])) for j in np.flatnonzero(now)]
@@ -232,12 +239,16 @@ class CollisionMonitor:
             now |= self.active & (mag >= self._hold)
             onsets = [Crossing(int(stamp_ns), int(j), float(r[j]))
                       for j in np.flatnonzero(now & ~self.active)]
-        self.active = now
-        self._any = bool(now.any())
+        self.active[:] = now
+        self._any[0] = now.any()
         if onsets:
-            self.counts[[c.joint for c in onsets]] += 1
-            self.last = onsets[-1]
+            self.record(onsets)
         return onsets
+
+    def record(self, onsets: Sequence[Crossing]) -> None:
+        """Count onsets found by :meth:`update` or by compiled code sharing these arrays."""
+        self.counts[[c.joint for c in onsets]] += 1
+        self.last = onsets[-1]
 
     def active_joints(self) -> Tuple[str, ...]:
         """Return the names of the joints in collision now (for diagnostics)."""

@@ -91,8 +91,6 @@ class State:
         self.torques = cdr.joint_state_template(cfg.joints)
         self.wrench = (None if model.tip_link is None
                        else cdr.wrench_stamped_template(model.tip_link))
-        self.last: Optional[np.ndarray] = None
-        """The last r (model joint order), for the diagnostics."""
 
 
 def check(cfg: Config) -> str:
@@ -142,10 +140,33 @@ class ObserverPath:
         self._onsets: List[Tuple[str, float, float]] = []
         self._lock = threading.Lock()
         self._reported = dict(self.counts)
+        self.native: Optional[Callable[[], Dict[str, int]]] = None
+        """Counts of the node's compiled path, which steps this observer too (its arrays)."""
+        self._waiting_mark = 0
 
     def reset(self) -> None:
         """Drop the observer: the next joint state starts it over."""
         self._state = None
+
+    @property
+    def state(self) -> Optional[State]:
+        """Return the observer of the configuration in use (None before the first state)."""
+        return self._state
+
+    def totals(self, native: Optional[Dict[str, int]] = None) -> Dict[str, int]:
+        """Return the counts of both paths that step this observer (Python's and compiled)."""
+        counts = dict(self.counts)
+        for key, value in (self._native_counts() if native is None else native).items():
+            counts[key] += value
+        return counts
+
+    def _native_counts(self) -> Dict[str, int]:
+        return self.native() if self.native is not None else {}
+
+    def _wait(self, text: str) -> None:
+        """Say why this joint state is not observed, until one is (here or compiled)."""
+        self.waiting = text
+        self._waiting_mark = self._native_counts().get('observed', 0)
 
     def _switch(self, cfg: Config) -> Optional[State]:
         try:
@@ -167,8 +188,8 @@ class ObserverPath:
         counts = self.counts
         if effort.count != len(names):
             counts['no_effort'] += 1
-            self.waiting = (f'joint_states carry no effort ({effort.count} values for '
-                            f'{len(names)} names): the observer needs the measured torque')
+            self._wait(f'joint_states carry no effort ({effort.count} values for '
+                       f'{len(names)} names): the observer needs the measured torque')
             return
         np.frombuffer(buf, dtype, effort.count, effort.offset).take(take, out=state.tau)
         sec, nsec = _STAMP.unpack(stamp)
@@ -180,8 +201,8 @@ class ObserverPath:
         except StateError:
             counts['nonfinite_effort'] += 1
             bad = [names[take[k]] for k in np.flatnonzero(~np.isfinite(state.tau))]
-            self.waiting = (f'effort of {listed(bad)} is NaN or inf' if bad else
-                            'the observer could not use this joint state (not finite)')
+            self._wait(f'effort of {listed(bad)} is NaN or inf' if bad else
+                       'the observer could not use this joint state (not finite)')
             return
         self.waiting = ''
         counts['observed'] += 1
@@ -191,7 +212,6 @@ class ObserverPath:
             if state.monitor is not None:
                 state.monitor.update(0, None)
             return
-        state.last = r
         listening = self.listening
         if listening['external_torques']:
             out = state.torques
@@ -204,9 +224,10 @@ class ObserverPath:
         if state.monitor is not None:
             onsets = state.monitor.update(stamp_ns, r)
             if onsets:
-                self._collision(state, onsets, stamp)
+                self.collision(state, onsets, stamp)
 
-    def _collision(self, state: State, onsets: List[Any], stamp: bytes) -> None:
+    def collision(self, state: State, onsets: List[Any], stamp: bytes) -> None:
+        """Publish one collision event and keep it for the diagnostics."""
         joint_names = state.cfg.model.joint_names
         names = [joint_names[c.joint] for c in onsets]
         event = cdr.joint_state_template(names)
@@ -220,7 +241,8 @@ class ObserverPath:
     # ------------------------------------------------------------------ diagnostics (thread)
     def report(self) -> Report:
         """Return the status since the previous call: ERROR after a collision onset."""
-        counts = dict(self.counts)
+        native = self._native_counts()
+        counts = self.totals(native)
         prev, self._reported = self._reported, counts
         with self._lock:
             onsets, self._onsets = self._onsets, []
@@ -231,8 +253,9 @@ class ObserverPath:
             cfg = state.cfg
             values.append(('observer gain [1/s]', _listed(state.gain[cfg.out_index])))
             values.append(('collision threshold', _listed(state.thresholds[cfg.out_index])))
-            if state.last is not None:
-                values += [(f'external torque {j}', f'{state.last[i]:.3f}')
+            last = state.observer.estimate
+            if last is not None:
+                values += [(f'external torque {j}', f'{last[i]:.3f}')
                            for j, i in zip(cfg.joints, cfg.out_index)]
             if state.monitor is not None:
                 active = state.monitor.active_joints()
@@ -241,6 +264,8 @@ class ObserverPath:
             hits += [f'{j} (still)' for j in active if j not in {o[0] for o in onsets}]
             return Report(ERROR, 'collision at ' + ', '.join(hits), values)
         waiting = self.waiting
+        if waiting and native.get('observed', 0) > self._waiting_mark:
+            waiting = self.waiting = ''   # the compiled path observed since
         if waiting:
             return Report(WARN, f'observer waiting: {waiting}', values)
         if counts['observed'] == prev['observed']:

@@ -19,8 +19,11 @@ context whole (old model or new, never a mix); the callback only ever *tries* th
 Units as ``inverse_dynamics``: θ [rad | m], θ̇ [rad/s | m/s], θ̈ [rad/s² | m/s²], τ [N m | N];
 times are CLOCK_MONOTONIC nanoseconds (Python's time.monotonic).
 """
+from invdyn_ros.core.kernels.coriolis import OK
 from invdyn_ros.core.kernels.dynamics import _rnea_body
 from invdyn_ros.core.kernels.joint_terms import add_one
+from invdyn_ros.core.kernels.momentum import observer_one
+from invdyn_ros.core.kernels.wrench import wrench_one
 from llvmlite import ir
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
@@ -39,13 +42,25 @@ import numpy as np
  X_A, X_A_UNTIL, X_W, X_W_MODE, X_W_UNTIL,
  X_OUT, X_OUTIDX, X_NOUT, X_OUTBUF, X_OUTLEN, X_OUTOFF, X_OUTMSG,
  X_CMDBUF, X_CMDOFF, X_CMDMSG,
- TABLE_SIZE) = range(70)
+ # the momentum observer (issue 14), on the same configuration and layout
+ X_OBS, X_EFF, X_NEFF, X_INEFF, X_TAUM,
+ X_CB, X_NCB, X_CBW, X_GRAV, X_OJT, X_OJTN, X_OJTW, X_GAIN, X_MEM, X_CLOCK, X_RESET_NS,
+ X_LISTEN_R, X_LISTEN_F, H_RPUB, H_WPUB,
+ X_ROUT, X_RBUF, X_RLEN, X_ROFF, X_RMSG,
+ X_TIPB, X_TBT, X_FW, X_WBUF, X_WLEN, X_WOFF, X_WMSG, X_OPAR,
+ X_MON, X_LIMIT, X_HOLD, X_ACTIVE, X_ANY,
+ E_STAMP, E_MASK, E_R, E_CAP, E_HEAD, E_TAIL,
+ C_OBSERVED, C_OBS_RESTARTS, C_OBS_FAILED, C_EVENTS_LOST,
+ TABLE_SIZE) = range(118)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
 """X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one Python must re-express."""
 CLOCK_MONOTONIC = 1
 _ZERO = np.uint64(0)
+_ONE = np.uint64(1)
+_F_M = (3, 4, 5, 0, 1, 2)
+"""WrenchStamped's (force, torque) from invdyn_ros's (m, f)."""
 
 
 # ---------------------------------------------------------------- pointers and calls
@@ -143,6 +158,13 @@ def _answer(T, slot, now) -> bool:
     for k in range(n):
         if not (np.isfinite(q[k]) and np.isfinite(v[k])):
             return False   # Python refuses it, naming the joints
+    observe = T[X_OBS] != _ZERO
+    if observe:
+        tau_m = carray(_f64(T[X_TAUM]), (n,))
+        _gather(T, X_INEFF, X_EFF, X_NEFF, take, tau_m, buf)
+        for k in range(n):
+            if not np.isfinite(tau_m[k]):
+                return False   # Python answers it and reports the effort
     a = carray(_f64(T[X_A] if now <= T[X_A_UNTIL] else T[X_AZERO]), (n,))
     mode = T[X_W_MODE]
     held = now <= T[X_W_UNTIL]
@@ -180,7 +202,125 @@ def _answer(T, slot, now) -> bool:
         if _call3(T[F_PUBLISH], T[H_CMD], T[X_CMDMSG], _ZERO) != 0:
             T[C_PUBLISH_FAILED] += np.uint64(1)
     T[C_ANSWERED] += np.uint64(1)
+    if observe:
+        _observe(T, got, q, v, tau_m)
     return True
+
+
+@njit(cache=True)
+def _stamp_ns(got) -> np.int64:
+    sec = np.int64(got[4]) | (np.int64(got[5]) << 8) | (np.int64(got[6]) << 16) | (
+        np.int64(got[7]) << 24)
+    if sec >= np.int64(1) << 31:   # int32
+        sec -= np.int64(1) << 32
+    nsec = np.int64(got[8]) | (np.int64(got[9]) << 8) | (np.int64(got[10]) << 16) | (
+        np.int64(got[11]) << 24)
+    return sec * 1_000_000_000 + nsec
+
+
+@njit(cache=True)
+def _publish_values(T, got, values, index, buf_word, len_word, off_word, msg_word,
+                    pub_word) -> None:
+    """Write stamp and values[index] into a template and publish it."""
+    nout = index.shape[0]
+    out = carray(_f64(T[X_ROUT]), (nout,))
+    for k in range(nout):
+        out[k] = values[index[k]]
+    answer = carray(_u8(T[buf_word]), (_n(T[len_word]),))
+    for i in range(4, 12):
+        answer[i] = got[i]
+    _call3(T[F_MEMCPY], T[buf_word] + T[off_word], T[X_ROUT], np.uint64(8 * nout))
+    if _call3(T[F_PUBLISH], T[pub_word], T[msg_word], _ZERO) != 0:
+        T[C_PUBLISH_FAILED] += _ONE
+
+
+@njit(cache=True)
+def _observe(T, got, q, v, tau_m) -> None:
+    """
+    Step the momentum observer (MomentumObserver.update's rules, on its own arrays).
+
+    Then publish r and F to whoever listens, and queue collision onsets for Python
+    (CollisionMonitor.update's rules, on the monitor's arrays).
+    """
+    n = q.shape[0]
+    clock = carray(_i64(T[X_CLOCK]), (4,))     # last stamp, has one, ready, restarts
+    mem = carray(_f64(T[X_MEM]), (5, n))
+    stamp = _stamp_ns(got)
+    if not (clock[1] != 0 and stamp == clock[0]):
+        restart = clock[1] == 0 or stamp < clock[0] or np.uint64(stamp - clock[0]) > T[X_RESET_NS]
+        dt = 0.0 if restart else (stamp - clock[0]) * 1e-9
+        status = observer_one(
+            carray(_f64(T[X_CB]), (_n(T[X_NCB]), _n(T[X_CBW]))), carray(_f64(T[X_GRAV]), (3,)),
+            carray(_f64(T[X_OJT]), (_n(T[X_OJTN]), _n(T[X_OJTW]))), q, v, tau_m, dt,
+            carray(_f64(T[X_GAIN]), (n,)), mem)
+        if status != OK:
+            T[C_OBS_FAILED] += _ONE
+            return
+        if restart and clock[1] != 0:
+            clock[3] += 1
+            T[C_OBS_RESTARTS] += _ONE
+        clock[0], clock[1], clock[2] = stamp, 1, 0 if restart else 1
+    T[C_OBSERVED] += _ONE
+    monitor = T[X_MON] != _ZERO
+    active = carray(_u8(T[X_ACTIVE]), (n,))
+    any_active = carray(_u8(T[X_ANY]), (1,))
+    if clock[2] == 0:   # (re)initialising: nothing to publish, collisions end
+        if monitor:
+            active[:] = 0
+            any_active[0] = 0
+        return
+    r = mem[2]
+    index = carray(_i64(T[X_OUTIDX]), (_n(T[X_NOUT]),))
+    if T[X_LISTEN_R] != _ZERO:
+        _publish_values(T, got, r, index, X_RBUF, X_RLEN, X_ROFF, X_RMSG, H_RPUB)
+    if T[H_WPUB] != _ZERO and T[X_LISTEN_F] != _ZERO:
+        par = carray(_f64(T[X_OPAR]), (2,))   # damping, singular region
+        F = carray(_f64(T[X_FW]), (6,))
+        if wrench_one(carray(_f64(T[X_CB]), (_n(T[X_NCB]), _n(T[X_CBW]))), q, _n(T[X_TIPB]),
+                      carray(_f64(T[X_TBT]), (4, 4)), r, par[0], par[1], F) == OK:
+            answer = carray(_u8(T[X_WBUF]), (_n(T[X_WLEN]),))
+            for i in range(4, 12):
+                answer[i] = got[i]
+            values = carray(_f64(T[X_ROUT]), (6,))
+            for k in range(6):
+                values[k] = F[_F_M[k]]
+            _call3(T[F_MEMCPY], T[X_WBUF] + T[X_WOFF], T[X_ROUT], np.uint64(48))
+            if _call3(T[F_PUBLISH], T[H_WPUB], T[X_WMSG], _ZERO) != 0:
+                T[C_PUBLISH_FAILED] += _ONE
+    if monitor:
+        _monitor(T, stamp, r, active, any_active)
+
+
+@njit(cache=True)
+def _monitor(T, stamp, r, active, any_active) -> None:
+    n = r.shape[0]
+    limit = carray(_f64(T[X_LIMIT]), (n,))
+    hold = carray(_f64(T[X_HOLD]), (n,))
+    onset = False
+    now_any = False
+    cap = T[E_CAP]
+    head = T[E_HEAD]
+    room = head - T[E_TAIL] < cap
+    slot = np.int64(head % cap) if cap else np.int64(0)
+    mask = carray(_u8(T[E_MASK]), (_n(cap), n))
+    values = carray(_f64(T[E_R]), (_n(cap), n))
+    for j in range(n):
+        mag = abs(r[j])
+        now = mag > limit[j] or (any_active[0] != 0 and active[j] != 0 and mag >= hold[j])
+        began = now and active[j] == 0
+        if room:
+            mask[slot, j] = 1 if began else 0
+            values[slot, j] = r[j]
+        onset = onset or began
+        now_any = now_any or now
+        active[j] = 1 if now else 0
+    any_active[0] = 1 if now_any else 0
+    if onset:
+        if room:
+            carray(_i64(T[E_STAMP]), (_n(cap),))[slot] = stamp
+            T[E_HEAD] = head + _ONE
+        else:
+            T[C_EVENTS_LOST] += _ONE
 
 
 @njit(cache=True)
@@ -199,8 +339,11 @@ def _take_all(T) -> bool:
         now = _now(T)
         T[C_TAKEN] += np.uint64(1)
         T[C_LAST_NS] = now
+        events = T[E_HEAD]
         if T[X_ON] == _ZERO or head != tail or not _answer(T, slot, now):
             T[R_HEAD] = head + np.uint64(1)
+            wake = True
+        elif T[E_HEAD] != events:   # a collision onset: Python publishes the event
             wake = True
     return wake
 

@@ -20,11 +20,14 @@ rclpy subscription; the node logs which path runs.
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 from pathlib import Path
+import struct
 import threading
 from typing import Any, Dict, List, Optional, Tuple
 
+from invdyn_ros.live import observer as obs_mod
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import rcl_ffi
 import numpy as np
@@ -40,6 +43,9 @@ RING = 1024
 SLOT_CAPACITY = 512
 """Initial bytes of a ring slot; rmw grows it for a longer message."""
 _NS = 1_000_000_000
+EVENTS = 64
+"""Collision onsets the compiled path may queue before Python publishes them."""
+_STAMP = struct.Struct('<iI')
 
 
 def choose() -> str:
@@ -112,6 +118,8 @@ class NativeJointStates:
                             (k.H_TIMESPEC, _address(self._timespec)),
                             (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING)):
             T[word] = value
+        if path.observer is not None:
+            path.observer.native = self.observer_counts
         self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
         self._thread.start()
         try:
@@ -173,6 +181,8 @@ class NativeJointStates:
             if self._stopping:
                 return
             try:
+                with self.hot_lock:
+                    self._drain_events()
                 self._drain()
             except Exception as err:  # noqa: B902 - a bug must not end the hot thread
                 self._logger.error(f'joint state handling failed: {err!r}')
@@ -198,13 +208,16 @@ class NativeJointStates:
     def sync(self) -> None:
         """Rewrite the compiled path's context from the torque path's state (any thread)."""
         path = self._path
-        structure = (path.config, path.answered, path._traj, path.observer)
+        observer = path.observer
+        structure = (path.config, path.answered, path._traj,
+                     None if observer is None else observer.state)
         inputs = (path._acc, path._wrench)
         key, held = tuple(map(id, structure)), tuple(map(id, inputs))
         with self._sync_lock:
             if key == self._key and held == self._inputs:
                 return
             T = self._table
+            self._drain_events()   # onsets found on the context about to be replaced
             if key == self._key and self._keep:   # new held inputs only: two small copies
                 with self._locked():
                     for word, value in self._held_inputs(self._keep).items():
@@ -225,8 +238,7 @@ class NativeJointStates:
     def _context(self, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
         path, k = self._path, self._k
         if (cfg is None or answered is None or answered[0] is not cfg
-                or path._traj is not None or path.observer is not None
-                or not cfg.terms.full):
+                or path._traj is not None or not cfg.terms.full):
             return None, {}
         entry = answered[1]
         layout = entry.layout
@@ -286,7 +298,96 @@ class NativeJointStates:
                 words[k.X_OUTLEN] = data.size
         words[k.H_PUB] = self._node.publisher_pointer('torques')
         words[k.H_CMD] = self._node.publisher_pointer('command')
+        words[k.X_OBS] = 0
+        if path.observer is not None and not self._observer_context(cfg, entry, keep, words):
+            return None, {}
         return words, keep
+
+    def _observer_context(self, cfg, entry, keep: Dict[str, Any], words: Dict[int, int]) -> bool:
+        """Add the observer's words (its own arrays: one observer, whichever path steps it)."""
+        k, observer = self._k, self._path.observer
+        state = observer.state
+        if state is None or state.cfg is not cfg or entry.effort.count != len(entry.names):
+            return False   # the Python path says why (no effort) or starts the observer
+        n = cfg.q.size
+        cb, grav, T_bt, jt, tip = cfg.model.velocity_arrays()
+        obs = state.observer
+        reset = obs.reset_after * 1e9
+        keep.update(ineff=np.zeros(entry.effort.count), taum=np.zeros(n), obs=obs,
+                    rout=np.zeros(max(len(cfg.joints), 6)), fw=np.zeros(6),
+                    opar=np.array([obs_mod.DAMPING, obs_mod.SINGULAR_REGION]),
+                    tbt=np.ascontiguousarray(T_bt), cb=cb, grav=grav, ojt=jt, state=state,
+                    estamp=np.zeros(EVENTS, np.int64), emask=np.zeros((EVENTS, n), np.uint8),
+                    er=np.zeros((EVENTS, n)))
+        words.update({
+            k.X_OBS: 1, k.X_EFF: entry.effort.offset, k.X_NEFF: entry.effort.count,
+            k.X_INEFF: _address(keep['ineff']), k.X_TAUM: _address(keep['taum']),
+            k.X_CB: _address(cb), k.X_NCB: cb.shape[0], k.X_CBW: cb.shape[1],
+            k.X_GRAV: _address(grav), k.X_OJT: _address(jt), k.X_OJTN: jt.shape[0],
+            k.X_OJTW: jt.shape[1], k.X_GAIN: _address(state.gain), k.X_MEM: _address(obs._memory),
+            k.X_CLOCK: _address(obs.clock),
+            k.X_RESET_NS: 2 ** 64 - 1 if math.isinf(reset) else math.floor(reset),
+            k.X_LISTEN_R: int(observer.listening['external_torques']),
+            k.X_LISTEN_F: int(observer.listening['external_wrench']),
+            k.H_RPUB: self._node.publisher_pointer('external_torques'),
+            k.H_WPUB: (self._node.publisher_pointer('external_wrench')
+                       if state.wrench is not None else 0),
+            k.X_ROUT: _address(keep['rout']), k.X_TIPB: max(tip, 0),
+            k.X_TBT: _address(keep['tbt']), k.X_FW: _address(keep['fw']),
+            k.X_OPAR: _address(keep['opar']), k.X_MON: int(state.monitor is not None),
+            k.E_STAMP: _address(keep['estamp']), k.E_MASK: _address(keep['emask']),
+            k.E_R: _address(keep['er']), k.E_CAP: EVENTS, k.E_HEAD: 0, k.E_TAIL: 0,
+        })
+        for name, template, buf_word, len_word, off_word, msg_word in (
+                ('r', state.torques, k.X_RBUF, k.X_RLEN, k.X_ROFF, k.X_RMSG),
+                ('f', state.wrench, k.X_WBUF, k.X_WLEN, k.X_WOFF, k.X_WMSG)):
+            if template is None:
+                continue
+            data = np.frombuffer(bytes(template.buf), np.uint8).copy()
+            message = rcl_ffi.SerializedMessage()
+            self._rcl.borrowed(message, _address(data), data.size)
+            keep[name + 'buf'], keep[name + 'msg'] = data, message
+            words.update({buf_word: _address(data), len_word: data.size,
+                          off_word: template.offset, msg_word: ctypes.addressof(message)})
+        monitor = state.monitor
+        if monitor is not None:
+            keep.update(limit=np.ascontiguousarray(monitor._limit),
+                        hold=np.ascontiguousarray(monitor._hold))
+            words.update({k.X_LIMIT: _address(keep['limit']), k.X_HOLD: _address(keep['hold']),
+                          k.X_ACTIVE: _address(monitor.active), k.X_ANY: _address(monitor._any)})
+        return True
+
+    def observer_counts(self) -> Dict[str, int]:
+        """Return the observer counts of the compiled path (ObserverPath.report adds them)."""
+        T, k = self._table, self._k
+        return {'observed': int(T[k.C_OBSERVED]), 'restarts': int(T[k.C_OBS_RESTARTS]),
+                'nonfinite_effort': int(T[k.C_OBS_FAILED])}
+
+    def listening(self, topic: str, listened: bool) -> None:
+        """Publish r or F from the compiled path only while ``topic`` has subscribers."""
+        word = self._k.X_LISTEN_R if topic == 'external_torques' else self._k.X_LISTEN_F
+        self._table[word] = int(listened)
+
+    def _drain_events(self) -> None:
+        """Publish the collision onsets the compiled path found (the hot lock held)."""
+        T, k, keep = self._table, self._k, self._keep
+        if 'estamp' not in keep or T[k.E_HEAD] == T[k.E_TAIL]:
+            return
+        observer, state = self._path.observer, keep['state']
+        while True:
+            with self._locked():
+                head, tail = int(T[k.E_HEAD]), int(T[k.E_TAIL])
+                if head == tail:
+                    return
+                slot = tail % EVENTS
+                stamp = int(keep['estamp'][slot])
+                joints = np.flatnonzero(keep['emask'][slot])
+                r = keep['er'][slot].copy()
+                T[k.E_TAIL] = tail + 1
+            onsets = [obs_mod.Crossing(stamp, int(j), float(r[j])) for j in joints]
+            if onsets and observer is not None and state.monitor is not None:
+                state.monitor.record(onsets)
+                observer.collision(state, onsets, _STAMP.pack(*divmod(stamp, _NS)))
 
     def _held_inputs(self, keep: Dict[str, Any]) -> Dict[int, int]:
         """
@@ -323,6 +424,12 @@ class NativeJointStates:
             pass
         with self._locked():   # a callback still running finishes first
             self._table[self._k.X_ON] = 0
+        observer = self._path.observer
+        if observer is not None and observer.native == self.observer_counts:
+            # What the compiled path counted stays counted: it becomes the Python side's.
+            for key, value in self.observer_counts().items():
+                observer.counts[key] += value
+            observer.native = None
         os.eventfd_write(self._efd, 1)
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)

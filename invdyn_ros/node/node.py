@@ -198,6 +198,9 @@ class InverseDynamicsNode(Node):
 
     def _on_matched(self, topic: str, info) -> None:
         self.observer.listening[topic] = info.current_count > 0
+        native = self.native
+        if native is not None:
+            native.listening(topic, info.current_count > 0)
 
     def _create_subscriptions(self) -> list:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -249,8 +252,10 @@ class InverseDynamicsNode(Node):
         return getattr(self, '_native', None)
 
     def publisher_pointer(self, which: str) -> int:
-        """Return the rcl_publisher_t address of 'torques' or 'command' (0: none)."""
-        pub = self._pub if which == 'torques' else self._cmd_pub
+        """Return the rcl_publisher_t address of 'torques', 'command' or an observer topic."""
+        pub = {'torques': self._pub, 'command': self._cmd_pub}.get(which)
+        if which in self._observer_pubs:
+            pub = self._observer_pubs[which]
         return 0 if pub is None else int(pub.handle.pointer)
 
     def _gravity_subscription(self, qos: QoSProfile) -> list:
