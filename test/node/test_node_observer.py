@@ -13,6 +13,7 @@ import re
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros import RobotModel
+from invdyn_ros.live.observer import CollisionMonitor, external_wrench, MomentumObserver
 from node_harness import ARM, Harness, NAMES, Q
 import numpy as np
 import pytest
@@ -144,6 +145,43 @@ def test_a_step_follows_k_over_s_plus_k_and_is_flagged(arm, model):
                          'an ERROR status after the collision')
     assert 'joint2' in status.message and 'joint4' in status.message, status.message
     assert 'joint7' not in status.message
+
+
+def test_the_compiled_path_steps_the_same_observer(arm, model):
+    # With the native hot path, the DDS-thread callback steps the observer for every state of a
+    # known layout; its r, F and collision onsets must be the Python observer's, number for
+    # number, fed the same samples (the Python path answers only each layout's first state).
+    native = arm.node.native
+    if native is None:
+        pytest.skip('the python hot path runs: no compiled observer')
+    before = native.observer_counts()['observed']
+    events_before = len(arm.collisions)
+    run = simulate(model, even_stamps(0.5, start_ns=60 * NS), K, joint_step=STEP, contact=CONTACT,
+                   on_after=ON)
+    stamps = stream(arm, run)
+    live = np.array([m.effort for m in external(arm, stamps)])
+    wrenches = [arm.wrenches[s] for s in stamps[1:]]   # external() waited for r, F comes first
+    assert native.observer_counts()['observed'] - before >= len(stamps) - 1
+    reference = MomentumObserver(model, K)
+    monitor = CollisionMonitor(NAMES, THRESHOLD)
+    expected, onsets = [], []
+    for k, ns in enumerate(run.stamps_ns):
+        r = reference.update(int(ns), run.q[k], run.v[k], run.tau[k])
+        onsets += monitor.update(int(ns), r)
+        if k:
+            expected.append(r)
+    np.testing.assert_allclose(live, expected, rtol=0, atol=1e-12)
+    F = external_wrench(model, run.q[1:], np.array(expected))
+    got_F = np.array([[w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z, w.wrench.force.x,
+                       w.wrench.force.y, w.wrench.force.z] for w in wrenches])
+    np.testing.assert_allclose(got_F, F, rtol=0, atol=1e-9)
+    arm.wait(lambda: len(arm.collisions) >= events_before + len(onsets), 'the collision events')
+    events = arm.collisions[events_before:]
+    got = sorted((m.header.stamp.sec * NS + m.header.stamp.nanosec, n, e)
+                 for m in events for n, e in zip(m.name, m.effort))
+    assert got == sorted((c.stamp_ns, NAMES[c.joint], pytest.approx(c.value, abs=1e-12))
+                         for c in onsets)
+    assert len(got) >= 2
 
 
 def test_the_contact_wrench_at_the_tip(arm, model):
