@@ -11,7 +11,8 @@ EventsExecutor, so that it takes little of the two cores itself. Printed, from o
 
 1. 1 kHz in alternating turns (slow phases of the machine hit both): latency p50/p99 from
    publish to receipt (the answer carries the input's stamp), and CPU per joint state, each
-   process's utime + stime over its own turns divided by the states it answered;
+   process's utime + stime over its own turns divided by the states it answered; a second
+   invdyn_node on the Python hot path (INVDYN_HOT_PATH=python) takes turns too, for its CPU;
 2. 2 kHz into the node alone, twice: the share of states answered;
 3. a reload loop: 1 kHz into the node while robot_description is set again and again through
    the parameter service (each set is answered once its model is built); the latency of states
@@ -133,7 +134,8 @@ def memory_mb(pid: int) -> str:
 class Target:
     """One node under measurement: its process, the driver's publisher and the timings."""
 
-    def __init__(self, label: str, driver, namespace: str, cmd: List[str]) -> None:
+    def __init__(self, label: str, driver, namespace: str, cmd: List[str],
+                 env: Optional[Dict[str, str]] = None) -> None:
         self.label, self.namespace = label, namespace
         self.pub = driver.create_publisher(JointState, f'{namespace}/joint_states', QOS)
         self.sent: Dict[int, int] = {}
@@ -145,7 +147,8 @@ class Target:
         self.t_start = time.perf_counter()
         # A file, not a pipe: nobody reads a pipe while the target runs.
         self.log = tempfile.TemporaryFile(mode='w+')
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self.log, text=True)
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self.log, text=True,
+                                     env=None if env is None else {**os.environ, **env})
         self.t_first: Optional[float] = None
 
     def _on_answer(self, raw: bytes) -> None:
@@ -348,15 +351,18 @@ def report(f: dict) -> None:
     args = f['args']
     load = ' '.join(f'{x:.2f}' for x in f['load_before'])
     print(f'bench_node: arm7 (7 joints), {os.cpu_count()} CPUs, invdyn_node executor '
-          f'{f["executor"]}; load average at start {load}')
+          f'{f["executor"]}, hot path {f["hot_path"]}; load average at start {load}')
     print(f'{args.rate:g} Hz, {args.turns} alternating turns x {args.turn_seconds:g} s '
           f'per node:')
     print(f'{"":28s}{"invdyn_node":>12s}{"echo":>12s}{"ratio":>8s}   must / goal'
           f'{"raw echo":>12s}')
-    ours, echo, floor = (f['turns'][k] for k in ('invdyn_node', 'echo', 'raw echo'))
-    cpu = [t[3] / max(t[1], 1) * 1e6 for t in (ours, echo, floor)]
+    labels = ('invdyn_node', 'echo', 'raw echo', 'python path')
+    ours, echo, floor, python = (f['turns'][k] for k in labels)
+    cpu = [t[3] / max(t[1], 1) * 1e6 for t in (ours, echo, floor, python)]
     print(f'{"CPU per joint state [us]":28s}{cpu[0]:12.1f}{cpu[1]:12.1f}'
           f'{cpu[0] / cpu[1]:8.2f}   0.4 / 0.25 {cpu[2]:12.1f}')
+    print(f'{"  python hot path [us]":28s}{cpu[3]:12.1f}{cpu[1]:12.1f}{cpu[3] / cpu[1]:8.2f}   '
+          '(INVDYN_HOT_PATH=python: the rclpy subscription and TorquePath per state)')
     for name, p, limit in (('latency p50 [us]', 50, '1.0 / 0.8 '),
                            ('latency p99 [us]', 99, '1.5 / 1.0 '),
                            ('latency p99.9 [us]', 99.9, ' ' * 10),
@@ -463,7 +469,7 @@ def main(argv=None) -> int:
         def node_cmd(ns: str) -> List[str]:
             return [str(exe), '--ros-args', '-r', f'__ns:={ns}', '--params-file', str(params)]
         ours = Target('invdyn_node', driver, f'/{tag}_node', node_cmd(f'/{tag}_node'))
-        echo = floor = obs = quiet = None
+        echo = floor = obs = quiet = python = None
         figures = {'load_before': load_before, 'args': args}
         try:
             wait_first_answer(ours, msgs, 60.0)
@@ -476,7 +482,11 @@ def main(argv=None) -> int:
             floor = Target('raw echo', driver, f'/{tag}_raw',
                            [sys.executable, __file__, '--raw-echo', f'/{tag}_raw'])
             wait_first_answer(floor, msgs, 60.0)
-            figures['turns'] = turns([echo, floor, ours], msgs, args)
+            python = Target('python path', driver, f'/{tag}_py', node_cmd(f'/{tag}_py'),
+                            env={'INVDYN_HOT_PATH': 'python'})
+            wait_first_answer(python, msgs, 60.0)
+            figures['turns'] = turns([echo, floor, ours, python], msgs, args)
+            python.stop()
             figures['trajectory'] = trajectory_turns(driver, ours, msgs, args)
             figures['fast'] = []
             for _ in range(2):
@@ -497,12 +507,13 @@ def main(argv=None) -> int:
                            node_cmd(f'/{tag}_quiet') + ['--params-file', str(observed)])
             wait_first_answer(quiet, msgs, 60.0)
             figures['observer'] = turns([ours, obs, quiet], states(1000, effort=True), args)
-            figures['executor'] = next((line.split('executor: ')[1] for line in
-                                        ours.stderr().splitlines() if 'executor: ' in line),
-                                       '?')
+            log = ours.stderr().splitlines()
+            figures['executor'], figures['hot_path'] = (
+                next((line.split(key)[1] for line in log if key in line), '?')
+                for key in ('executor: ', 'hot path: '))
         finally:
-            for target in (ours, echo, floor, obs, quiet):
-                if target is not None:
+            for target in (ours, echo, floor, obs, quiet, python):
+                if target is not None and target.proc.poll() is None:
                     target.stop()
         if not args.no_replay:
             figures['replay'] = replay(driver, Path(tmp), tag)

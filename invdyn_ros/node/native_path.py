@@ -137,6 +137,14 @@ class NativeJointStates:
         return (int(T[k.C_TAKEN]) - slow, int(T[k.C_ANSWERED]),
                 last / _NS if last else None)
 
+    def summary(self) -> str:
+        """Return the diagnostics' 'hot path' value: who answered how many joint states."""
+        T, k = self._table, self._k
+        failed = int(T[k.C_PUBLISH_FAILED])
+        return (f'native: {int(T[k.C_ANSWERED])} of {int(T[k.C_TAKEN])} joint states answered '
+                f'in the DDS callback, {int(T[k.R_HEAD])} handed to Python'
+                + (f', {failed} publishes refused by rcl' if failed else ''))
+
     @property
     def publish_failures(self) -> int:
         """Return how many compiled publishes rcl refused."""

@@ -18,7 +18,7 @@ import threading
 import time
 from typing import Callable, List, Optional, Union
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import observer_path
@@ -434,6 +434,10 @@ class InverseDynamicsNode(Node):
         name = self.get_fully_qualified_name()
         status = self.activity.status(name, self.config, now)
         inputs_status(status, self.path, self._settings, now)
+        text = self.hot_path
+        if native is not None:
+            text = native.summary()
+        status.values.append(KeyValue(key='hot path', value=text))
         diag = DiagnosticArray(status=[status])
         if self.observer is not None:
             diag.status.append(observer_status(name, self.observer.report(), self.config))
