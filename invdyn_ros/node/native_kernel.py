@@ -22,8 +22,8 @@ times are CLOCK_MONOTONIC nanoseconds (Python's time.monotonic).
 from invdyn_ros.core.kernels.coriolis import OK
 from invdyn_ros.core.kernels.dynamics import _rnea_body
 from invdyn_ros.core.kernels.joint_terms import add_one
-from invdyn_ros.core.kernels.momentum import observer_one
-from invdyn_ros.core.kernels.wrench import wrench_one
+from invdyn_ros.core.kernels.momentum import observer_into
+from invdyn_ros.core.kernels.wrench import wrench_into
 from llvmlite import ir
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
@@ -51,7 +51,8 @@ import numpy as np
  X_MON, X_LIMIT, X_HOLD, X_ACTIVE, X_ANY,
  E_STAMP, E_MASK, E_R, E_CAP, E_HEAD, E_TAIL,
  C_OBSERVED, C_OBS_RESTARTS, C_OBS_FAILED, C_EVENTS_LOST,
- TABLE_SIZE) = range(118)
+ X_ORW, X_OPW, X_OS, X_OV, X_ODS, X_OHC, X_OCC, X_OJ, X_OA, X_OU,
+ TABLE_SIZE) = range(128)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
@@ -249,10 +250,14 @@ def _observe(T, got, q, v, tau_m) -> None:
     if not (clock[1] != 0 and stamp == clock[0]):
         restart = clock[1] == 0 or stamp < clock[0] or np.uint64(stamp - clock[0]) > T[X_RESET_NS]
         dt = 0.0 if restart else (stamp - clock[0]) * 1e-9
-        status = observer_one(
-            carray(_f64(T[X_CB]), (_n(T[X_NCB]), _n(T[X_CBW]))), carray(_f64(T[X_GRAV]), (3,)),
+        nb = _n(T[X_NCB])
+        status = observer_into(
+            carray(_f64(T[X_CB]), (nb, _n(T[X_CBW]))), carray(_f64(T[X_GRAV]), (3,)),
             carray(_f64(T[X_OJT]), (_n(T[X_OJTN]), _n(T[X_OJTW]))), q, v, tau_m, dt,
-            carray(_f64(T[X_GAIN]), (n,)), mem)
+            carray(_f64(T[X_GAIN]), (n,)), mem, carray(_f64(T[X_ORW]), (nb, 3, 3)),
+            carray(_f64(T[X_OPW]), (nb, 3)), carray(_f64(T[X_OS]), (nb, 6)),
+            carray(_f64(T[X_OV]), (nb, 6)), carray(_f64(T[X_ODS]), (nb, 6)),
+            carray(_f64(T[X_OHC]), (nb, 6)), carray(_f64(T[X_OCC]), (nb, 4)))
         if status != OK:
             T[C_OBS_FAILED] += _ONE
             return
@@ -276,8 +281,12 @@ def _observe(T, got, q, v, tau_m) -> None:
     if T[H_WPUB] != _ZERO and T[X_LISTEN_F] != _ZERO:
         par = carray(_f64(T[X_OPAR]), (2,))   # damping, singular region
         F = carray(_f64(T[X_FW]), (6,))
-        if wrench_one(carray(_f64(T[X_CB]), (_n(T[X_NCB]), _n(T[X_CBW]))), q, _n(T[X_TIPB]),
-                      carray(_f64(T[X_TBT]), (4, 4)), r, par[0], par[1], F) == OK:
+        nb = _n(T[X_NCB])
+        if wrench_into(carray(_f64(T[X_CB]), (nb, _n(T[X_CBW]))), q, _n(T[X_TIPB]),
+                       carray(_f64(T[X_TBT]), (4, 4)), r, par[0], par[1], F,
+                       carray(_f64(T[X_OJ]), (6, n)), carray(_f64(T[X_ORW]), (nb, 3, 3)),
+                       carray(_f64(T[X_OPW]), (nb, 3)), carray(_f64(T[X_OA]), (6, 6)),
+                       carray(_f64(T[X_OU]), (6, 6))) == OK:
             answer = carray(_u8(T[X_WBUF]), (_n(T[X_WLEN]),))
             for i in range(4, 12):
                 answer[i] = got[i]

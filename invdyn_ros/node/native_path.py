@@ -357,6 +357,14 @@ class NativeJointStates:
             keep[name + 'buf'], keep[name + 'msg'] = data, message
             words.update({buf_word: _address(data), len_word: data.size,
                           off_word: template.offset, msg_word: ctypes.addressof(message)})
+        nb = cb.shape[0]
+        for name, word, shape in (('orw', k.X_ORW, (nb, 3, 3)), ('opw', k.X_OPW, (nb, 3)),
+                                  ('os', k.X_OS, (nb, 6)), ('ov', k.X_OV, (nb, 6)),
+                                  ('ods', k.X_ODS, (nb, 6)), ('ohc', k.X_OHC, (nb, 6)),
+                                  ('occ', k.X_OCC, (nb, 4)), ('oj', k.X_OJ, (6, n)),
+                                  ('oa', k.X_OA, (6, 6)), ('ou', k.X_OU, (6, 6))):
+            keep[name] = np.zeros(shape)   # the observer's and the wrench's scratch
+            words[word] = _address(keep[name])
         monitor = state.monitor
         if monitor is not None:
             keep.update(limit=np.ascontiguousarray(monitor._limit),

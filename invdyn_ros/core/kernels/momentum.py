@@ -163,10 +163,19 @@ def observer_one(cb: FloatArray, grav: FloatArray, jt: FloatArray, q: FloatArray
     ``mem`` (5, n) rows: p, u, r (the previous sample's on entry, this one's on return), then
     two rows of scratch. Nothing is written unless the inputs are finite. Answer a status.
     """
+    Rw, pw, S, V, dS, hc, cc = _momentum_scratch(cb.shape[0])
+    return observer_into(cb, grav, jt, q, v, tau, dt, gain, mem, Rw, pw, S, V, dS, hc, cc)
+
+
+@njit(cache=True)
+def observer_into(cb: FloatArray, grav: FloatArray, jt: FloatArray, q: FloatArray,
+                  v: FloatArray, tau: FloatArray, dt: float, gain: FloatArray, mem: FloatArray,
+                  Rw: FloatArray, pw: FloatArray, S: FloatArray, V: FloatArray, dS: FloatArray,
+                  hc: FloatArray, cc: FloatArray) -> int:
+    """:func:`observer_one` with its scratch given (the shapes of ``_momentum_scratch``)."""
     if not (_finite(q) and _finite(v) and _finite(tau)):
         return BAD_INPUT
     p, u, r, p1, u1 = mem[0], mem[1], mem[2], mem[3], mem[4]
-    Rw, pw, S, V, dS, hc, cc = _momentum_scratch(cb.shape[0])
     _sample(cb, grav, jt, q, v, tau, p1, u1, Rw, pw, S, V, dS, hc, cc)
     if dt > 0.0:
         _advance(gain, dt, p, u, p1, u1, r)

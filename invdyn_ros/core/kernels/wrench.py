@@ -91,12 +91,21 @@ def _dls(J: FloatArray, tau: FloatArray, damping: float, region: float, F: Float
 def wrench_one(cb: FloatArray, q: FloatArray, tip: int, T_bt: FloatArray, tau: FloatArray,
                damping: float, region: float, F: FloatArray) -> int:
     """Write the tip wrench F (6,) explaining τ (n,) at q (n,); answer a status."""
+    nb = cb.shape[0]
+    return wrench_into(cb, q, tip, T_bt, tau, damping, region, F, np.empty((6, q.shape[0])),
+                       np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((6, 6)),
+                       np.empty((6, 6)))
+
+
+@njit(cache=True)
+def wrench_into(cb: FloatArray, q: FloatArray, tip: int, T_bt: FloatArray, tau: FloatArray,
+                damping: float, region: float, F: FloatArray, J: FloatArray, Rw: FloatArray,
+                pw: FloatArray, A: FloatArray, U: FloatArray) -> int:
+    """:func:`wrench_one` with its scratch: J (6, n), Rw (nb, 3, 3), pw (nb, 3), A, U (6, 6)."""
     if not (_finite(q) and _finite(tau)):
         return BAD_INPUT
-    nb = cb.shape[0]
-    J = np.empty((6, q.shape[0]))
-    _jacobian_body(cb, q, tip, T_bt, J, np.empty((nb, 3, 3)), np.empty((nb, 3)))
-    _dls(J, tau, damping, region, F, np.empty((6, 6)), np.empty((6, 6)))
+    _jacobian_body(cb, q, tip, T_bt, J, Rw, pw)
+    _dls(J, tau, damping, region, F, A, U)
     return OK if _finite(F) else BAD_RESULT
 
 
