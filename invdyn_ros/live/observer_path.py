@@ -168,6 +168,10 @@ class ObserverPath:
         self.waiting = text
         self._waiting_mark = self._native_counts().get('observed', 0)
 
+    def start(self, cfg: Config) -> Optional[State]:
+        """Start the observer over on ``cfg`` (the next joint state initialises it)."""
+        return self._switch(cfg)
+
     def _switch(self, cfg: Config) -> Optional[State]:
         try:
             state = State(cfg)

@@ -28,6 +28,7 @@ import threading
 from typing import Any, Dict, List, Optional, Tuple
 
 from invdyn_ros.live import observer as obs_mod
+from invdyn_ros.live.layouts import joint_state_entry, Refusal
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import rcl_ffi
 import numpy as np
@@ -216,6 +217,7 @@ class NativeJointStates:
     def sync(self) -> None:
         """Rewrite the compiled path's context from the torque path's state (any thread)."""
         path = self._path
+        self._carry_over(path.config)
         observer = path.observer
         structure = (path.config, path.answered, path._traj,
                      None if observer is None else observer.state)
@@ -242,6 +244,28 @@ class NativeJointStates:
                 # Old arrays go only now: the callback reads them under the mutex alone.
                 self._keep = keep
             self._key, self._inputs, self._objects = key, held, structure + inputs
+
+    def _carry_over(self, cfg) -> None:
+        """
+        Make a new configuration's context at once, from the last plain layout's bytes.
+
+        So that a model install (a reload, a payload change, live gravity) does not hand the
+        next states to Python, which may still share the GIL with the build that preceded it.
+        The observer starts over on the new configuration, as the Python path would do on its
+        first state.
+        """
+        path = self._path
+        answered = path.answered
+        if cfg is None or answered is None or answered[0] is cfg:
+            return
+        entry = joint_state_entry(cfg, answered[2])
+        if (isinstance(entry, Refusal) or entry.refusal is not None or entry.take is None
+                or entry.record.size or not entry.answer):
+            return
+        path.answered = (cfg, entry, answered[2])
+        observer = path.observer
+        if observer is not None and (observer.state is None or observer.state.cfg is not cfg):
+            observer.start(cfg)
 
     def _context(self, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
         path, k = self._path, self._k
