@@ -1,0 +1,194 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+The words of the native path's table that describe what to answer: its *fast context*.
+
+:func:`build` turns the torque path's state (the configuration, the last plain layout, the held
+inputs, the observer) into table words (addresses and sizes, indices of
+:mod:`invdyn_ros.node.native_kernel`) and the arrays they point at, which the caller keeps alive
+for as long as the words are in the table; None where the compiled callback must not answer
+(a trajectory, non-default feedforward_terms, a layout it cannot read). No rclpy here: ``native``
+is the :class:`invdyn_ros.node.native_path.NativeJointStates` the words are for.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from typing import Any, Dict, Optional, Tuple
+
+from invdyn_ros.live import observer as obs_mod
+from invdyn_ros.node import rcl_ffi
+import numpy as np
+
+EVENTS = 64
+"""Collision onsets the compiled path may queue before Python publishes them."""
+_NS = 1_000_000_000
+
+
+def _address(array: np.ndarray) -> int:
+    return int(array.ctypes.data)
+
+
+def _deadline(received: float, timeout: float) -> int:
+    return max(0, int((received + timeout) * _NS))
+
+
+def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
+    """
+    Return (words, arrays) answering ``answered``'s layout on ``cfg``, or (None, {}).
+
+    ``answered`` is TorquePath.answered: (configuration, JointStateEntry, the message's bytes).
+    """
+    path, k = native._path, native._k
+    if (cfg is None or answered is None or answered[0] is not cfg
+            or path._traj is not None or cfg.terms is None or not cfg.terms.full):
+        return None, {}
+    entry = answered[1]
+    layout = entry.layout
+    if layout.order != '<' or entry.take is None or entry.record.size:
+        return None, {}
+    model = cfg.terms.model
+    fb, ctx, jt = model.kernel_arrays()
+    n, nb = cfg.q.size, fb.shape[0]
+    keep: Dict[str, Any] = {
+        'expect': np.frombuffer(bytes(answered[2]), np.uint8).copy(),
+        'spans': np.array([(a, b) for a, b, _ in layout.spans], np.int64).reshape(-1, 2),
+        'take': np.ascontiguousarray(entry.take, np.int64),
+        'inpos': np.zeros(max(entry.position.count, 1)),
+        'invel': np.zeros(max(entry.velocity.count, 1)),
+        'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'azero': np.zeros(n),
+        'wzero': np.zeros(6), 'a': np.zeros(n), 'w': np.zeros(6),
+        'R': np.zeros((nb, 3, 3)), 'p': np.zeros((nb, 3)), 'Vs': np.zeros((nb, 6)),
+        'Vd': np.zeros((nb, 6)), 'F': np.zeros((nb, 6)), 'Ps': np.zeros(6),
+        'fb': fb, 'ctx': ctx, 'jt': jt,
+        'outidx': np.ascontiguousarray(cfg.out_index, np.int64),
+        'out': np.zeros(len(cfg.joints)),
+    }
+    words = {
+        k.X_SIZE: layout.size, k.X_EXPECT: _address(keep['expect']),
+        k.X_SPANS: _address(keep['spans']), k.X_NSPANS: keep['spans'].shape[0],
+        k.X_POS: entry.position.offset, k.X_NPOS: entry.position.count,
+        k.X_VEL: entry.velocity.offset, k.X_NVEL: entry.velocity.count,
+        k.X_TAKE: _address(keep['take']), k.X_N: n,
+        k.X_FB: _address(fb), k.X_NB: nb, k.X_FBW: fb.shape[1], k.X_CTX: _address(ctx),
+        k.X_NCTX: ctx.size, k.X_JT: 0 if jt is None else _address(jt),
+        k.X_JTW: 0 if jt is None else jt.shape[1],
+        k.X_OUTIDX: _address(keep['outidx']), k.X_NOUT: len(cfg.joints),
+        k.X_OUT: _address(keep['out']),
+        k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0,
+    }
+    for name, word in (('inpos', k.X_INPOS), ('invel', k.X_INVEL), ('q', k.X_Q),
+                       ('v', k.X_V), ('tau', k.X_TAU), ('azero', k.X_AZERO),
+                       ('wzero', k.X_WZERO), ('a', k.X_A), ('w', k.X_W), ('R', k.X_R),
+                       ('p', k.X_P), ('Vs', k.X_VS), ('Vd', k.X_VD), ('F', k.X_F),
+                       ('Ps', k.X_PS)):
+        words[word] = _address(keep[name])
+    keep['cfg'] = cfg
+    words.update(held_inputs(native, keep))
+    for name, template, buf_word, off_word, msg_word in (
+            ('out', cfg.torques, k.X_OUTBUF, k.X_OUTOFF, k.X_OUTMSG),
+            ('cmd', cfg.command, k.X_CMDBUF, k.X_CMDOFF, k.X_CMDMSG)):
+        if template is None:
+            words[msg_word] = 0
+            continue
+        data = np.frombuffer(bytes(template.buf), np.uint8).copy()
+        message = rcl_ffi.SerializedMessage()
+        native._rcl.borrowed(message, _address(data), data.size)
+        keep[name + 'buf'], keep[name + 'msg'] = data, message
+        words[buf_word], words[off_word] = _address(data), template.offset
+        words[msg_word] = ctypes.addressof(message)
+        if name == 'out':
+            words[k.X_OUTLEN] = data.size
+    words[k.H_PUB] = native._node.publisher_pointer('torques')
+    words[k.H_CMD] = native._node.publisher_pointer('command')
+    words[k.X_OBS] = 0
+    if path.observer is not None and not _observer_context(native, cfg, entry, keep, words):
+        return None, {}
+    return words, keep
+
+
+def _observer_context(native: Any, cfg, entry, keep: Dict[str, Any],
+                      words: Dict[int, int]) -> bool:
+    """Add the observer's words (its own arrays: one observer, whichever path steps it)."""
+    k, observer = native._k, native._path.observer
+    state = observer.state
+    if state is None or state.cfg is not cfg or entry.effort.count != len(entry.names):
+        return False   # the Python path says why (no effort) or starts the observer
+    n = cfg.q.size
+    cb, grav, T_bt, jt, tip = cfg.model.velocity_arrays()
+    obs = state.observer
+    reset = obs.reset_after * 1e9
+    keep.update(ineff=np.zeros(entry.effort.count), taum=np.zeros(n), obs=obs,
+                rout=np.zeros(max(len(cfg.joints), 6)), fw=np.zeros(6),
+                opar=np.array([obs_mod.DAMPING, obs_mod.SINGULAR_REGION]),
+                tbt=np.ascontiguousarray(T_bt), cb=cb, grav=grav, ojt=jt, state=state,
+                estamp=np.zeros(EVENTS, np.int64), emask=np.zeros((EVENTS, n), np.uint8),
+                er=np.zeros((EVENTS, n)))
+    words.update({
+        k.X_OBS: 1, k.X_EFF: entry.effort.offset, k.X_NEFF: entry.effort.count,
+        k.X_INEFF: _address(keep['ineff']), k.X_TAUM: _address(keep['taum']),
+        k.X_CB: _address(cb), k.X_NCB: cb.shape[0], k.X_CBW: cb.shape[1],
+        k.X_GRAV: _address(grav), k.X_OJT: _address(jt), k.X_OJTN: jt.shape[0],
+        k.X_OJTW: jt.shape[1], k.X_GAIN: _address(state.gain), k.X_MEM: _address(obs._memory),
+        k.X_CLOCK: _address(obs.clock),
+        k.X_RESET_NS: 2 ** 64 - 1 if math.isinf(reset) else math.floor(reset),
+        k.X_LISTEN_R: int(observer.listening['external_torques']),
+        k.X_LISTEN_F: int(observer.listening['external_wrench']),
+        k.H_RPUB: native._node.publisher_pointer('external_torques'),
+        k.H_WPUB: (native._node.publisher_pointer('external_wrench')
+                   if state.wrench is not None else 0),
+        k.X_ROUT: _address(keep['rout']), k.X_TIPB: max(tip, 0),
+        k.X_TBT: _address(keep['tbt']), k.X_FW: _address(keep['fw']),
+        k.X_OPAR: _address(keep['opar']), k.X_MON: int(state.monitor is not None),
+        k.E_STAMP: _address(keep['estamp']), k.E_MASK: _address(keep['emask']),
+        k.E_R: _address(keep['er']), k.E_CAP: EVENTS, k.E_HEAD: 0, k.E_TAIL: 0,
+    })
+    for name, template, buf_word, len_word, off_word, msg_word in (
+            ('r', state.torques, k.X_RBUF, k.X_RLEN, k.X_ROFF, k.X_RMSG),
+            ('f', state.wrench, k.X_WBUF, k.X_WLEN, k.X_WOFF, k.X_WMSG)):
+        if template is None:
+            continue
+        data = np.frombuffer(bytes(template.buf), np.uint8).copy()
+        message = rcl_ffi.SerializedMessage()
+        native._rcl.borrowed(message, _address(data), data.size)
+        keep[name + 'buf'], keep[name + 'msg'] = data, message
+        words.update({buf_word: _address(data), len_word: data.size,
+                      off_word: template.offset, msg_word: ctypes.addressof(message)})
+    nb = cb.shape[0]
+    for name, word, shape in (('orw', k.X_ORW, (nb, 3, 3)), ('opw', k.X_OPW, (nb, 3)),
+                              ('os', k.X_OS, (nb, 6)), ('ov', k.X_OV, (nb, 6)),
+                              ('ods', k.X_ODS, (nb, 6)), ('ohc', k.X_OHC, (nb, 6)),
+                              ('occ', k.X_OCC, (nb, 4)), ('oj', k.X_OJ, (6, n)),
+                              ('oa', k.X_OA, (6, 6)), ('ou', k.X_OU, (6, 6))):
+        keep[name] = np.zeros(shape)   # the observer's and the wrench's scratch
+        words[word] = _address(keep[name])
+    monitor = state.monitor
+    if monitor is not None:
+        keep.update(limit=np.ascontiguousarray(monitor._limit),
+                    hold=np.ascontiguousarray(monitor._hold))
+        words.update({k.X_LIMIT: _address(keep['limit']), k.X_HOLD: _address(keep['hold']),
+                      k.X_ACTIVE: _address(monitor.active), k.X_ANY: _address(monitor._any)})
+    return True
+
+
+def held_inputs(native: Any, keep: Dict[str, Any]) -> Dict[int, int]:
+    """
+    Copy the held θ̈_d and tip wrench into ``keep``'s arrays; return their words.
+
+    The caller holds the mutex once the callback can see those arrays.
+    """
+    path, k, cfg = native._path, native._k, keep['cfg']
+    words = {k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0}
+    settings = cfg.settings
+    acc = path._acc
+    if acc is not None and acc[1] is cfg.base_model:
+        np.copyto(keep['a'], acc[2])
+        words[k.X_A_UNTIL] = _deadline(acc[0], settings.acceleration_timeout)
+    wrench = path._wrench
+    if wrench is not None and wrench[1] is cfg.base_model:
+        words[k.X_W_UNTIL] = _deadline(wrench[0], settings.wrench_timeout)
+        if wrench[2] is None:
+            np.copyto(keep['w'], wrench[3])
+            words[k.X_W_MODE] = k.W_TIP
+        else:
+            words[k.X_W_MODE] = k.W_PYTHON
+    return words
