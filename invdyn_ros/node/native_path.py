@@ -6,13 +6,14 @@ The subscription is rcl's (created through rclpy's C binding, not added to any e
 its on-new-message callback is :data:`invdyn_ros.node.native_kernel.on_joint_states`. Per joint
 state no Python runs, no thread wakes and nothing allocates while the *fast context* holds: the
 configuration in use with the layout of the last message Python answered the plain way (every
-model joint named, little-endian), no trajectory, no observer, all feed-forward terms, the held
-accelerations and tip wrench copied in with their deadlines. Everything else — the first message
-of a layout, a refusal, a trajectory, a partial state, the observer — is queued in a ring of
-taken messages and answered by :class:`invdyn_ros.live.torque_path.TorquePath` on this module's
-hot thread, in arrival order, with the same keys, counters and warnings as before. After each
-input Python handles, :meth:`NativeJointStates.sync` rewrites the fast context under the
-callback's mutex (or turns it off), so a message sees one configuration whole.
+model joint named, little-endian), no trajectory, all feed-forward terms, the held accelerations
+and tip wrench copied in with their deadlines, the observer's arrays (:mod:`native_context`).
+Everything else — the first message of a layout, a refusal, a trajectory, a partial state — is
+queued in a ring of taken messages and answered by
+:class:`invdyn_ros.live.torque_path.TorquePath` on this module's hot thread, in arrival order,
+with the same keys, counters and warnings as before. After each input Python handles,
+:meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
+off), so a message sees one configuration whole.
 
 ``INVDYN_HOT_PATH=python`` (or an rcl without message callbacks, or no numba) keeps the plain
 rclpy subscription; the node logs which path runs.
@@ -22,11 +23,14 @@ from __future__ import annotations
 import ctypes
 import os
 from pathlib import Path
+import struct
 import threading
 from typing import Any, Dict, List, Optional, Tuple
 
+from invdyn_ros.live import observer as obs_mod
+from invdyn_ros.live.layouts import joint_state_entry, Refusal
 from invdyn_ros.live.torque_path import TorquePath
-from invdyn_ros.node import rcl_ffi
+from invdyn_ros.node import native_context, rcl_ffi
 import numpy as np
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -40,6 +44,7 @@ RING = 1024
 SLOT_CAPACITY = 512
 """Initial bytes of a ring slot; rmw grows it for a longer message."""
 _NS = 1_000_000_000
+_STAMP = struct.Struct('<iI')
 
 
 def choose() -> str:
@@ -63,10 +68,6 @@ def _kernel():
 
 def _address(array: np.ndarray) -> int:
     return int(array.ctypes.data)
-
-
-def _deadline(received: float, timeout: float) -> int:
-    return max(0, int((received + timeout) * _NS))
 
 
 class NativeJointStates:
@@ -112,6 +113,8 @@ class NativeJointStates:
                             (k.H_TIMESPEC, _address(self._timespec)),
                             (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING)):
             T[word] = value
+        if path.observer is not None:
+            path.observer.native = self.observer_counts
         self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
         self._thread.start()
         try:
@@ -128,6 +131,14 @@ class NativeJointStates:
         slow = int(T[k.R_HEAD])  # queued for Python, which counts those itself
         return (int(T[k.C_TAKEN]) - slow, int(T[k.C_ANSWERED]),
                 last / _NS if last else None)
+
+    def summary(self) -> str:
+        """Return the diagnostics' 'hot path' value: who answered how many joint states."""
+        T, k = self._table, self._k
+        failed = int(T[k.C_PUBLISH_FAILED])
+        return (f'native: {int(T[k.C_ANSWERED])} of {int(T[k.C_TAKEN])} joint states answered '
+                f'in the DDS callback, {int(T[k.R_HEAD])} handed to Python'
+                + (f', {failed} publishes refused by rcl' if failed else ''))
 
     @property
     def publish_failures(self) -> int:
@@ -173,6 +184,8 @@ class NativeJointStates:
             if self._stopping:
                 return
             try:
+                with self.hot_lock:
+                    self._drain_events()
                 self._drain()
             except Exception as err:  # noqa: B902 - a bug must not end the hot thread
                 self._logger.error(f'joint state handling failed: {err!r}')
@@ -203,19 +216,23 @@ class NativeJointStates:
     def sync(self) -> None:
         """Rewrite the compiled path's context from the torque path's state (any thread)."""
         path = self._path
-        structure = (path.config, path.answered, path._traj, path.observer)
+        self._carry_over(path.config)
+        observer = path.observer
+        structure = (path.config, path.answered, path._traj,
+                     None if observer is None else observer.state)
         inputs = (path._acc, path._wrench)
         key, held = tuple(map(id, structure)), tuple(map(id, inputs))
         with self._sync_lock:
             if key == self._key and held == self._inputs:
                 return
             T = self._table
+            self._drain_events()   # onsets found on the context about to be replaced
             if key == self._key and self._keep:   # new held inputs only: two small copies
                 with self._locked():
-                    for word, value in self._held_inputs(self._keep).items():
+                    for word, value in native_context.held_inputs(self, self._keep).items():
                         T[word] = value
             else:
-                words, keep = self._context(*structure[:2])
+                words, keep = native_context.build(self, *structure[:2])
                 with self._locked():
                     if words is None:
                         T[self._k.X_ON] = 0
@@ -227,94 +244,59 @@ class NativeJointStates:
                 self._keep = keep
             self._key, self._inputs, self._objects = key, held, structure + inputs
 
-    def _context(self, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
-        path, k = self._path, self._k
-        if (cfg is None or answered is None or answered[0] is not cfg
-                or path._traj is not None or path.observer is not None
-                or not cfg.terms.full):
-            return None, {}
-        entry = answered[1]
-        layout = entry.layout
-        if layout.order != '<' or entry.take is None or entry.record.size:
-            return None, {}
-        model = cfg.terms.model
-        fb, ctx, jt = model.kernel_arrays()
-        n, nb = cfg.q.size, fb.shape[0]
-        keep: Dict[str, Any] = {
-            'expect': np.frombuffer(bytes(answered[2]), np.uint8).copy(),
-            'spans': np.array([(a, b) for a, b, _ in layout.spans], np.int64).reshape(-1, 2),
-            'take': np.ascontiguousarray(entry.take, np.int64),
-            'inpos': np.zeros(max(entry.position.count, 1)),
-            'invel': np.zeros(max(entry.velocity.count, 1)),
-            'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'azero': np.zeros(n),
-            'wzero': np.zeros(6), 'a': np.zeros(n), 'w': np.zeros(6),
-            'R': np.zeros((nb, 3, 3)), 'p': np.zeros((nb, 3)), 'Vs': np.zeros((nb, 6)),
-            'Vd': np.zeros((nb, 6)), 'F': np.zeros((nb, 6)), 'Ps': np.zeros(6),
-            'fb': fb, 'ctx': ctx, 'jt': jt,
-            'outidx': np.ascontiguousarray(cfg.out_index, np.int64),
-            'out': np.zeros(len(cfg.joints)),
-        }
-        words = {
-            k.X_SIZE: layout.size, k.X_EXPECT: _address(keep['expect']),
-            k.X_SPANS: _address(keep['spans']), k.X_NSPANS: keep['spans'].shape[0],
-            k.X_POS: entry.position.offset, k.X_NPOS: entry.position.count,
-            k.X_VEL: entry.velocity.offset, k.X_NVEL: entry.velocity.count,
-            k.X_TAKE: _address(keep['take']), k.X_N: n,
-            k.X_FB: _address(fb), k.X_NB: nb, k.X_FBW: fb.shape[1], k.X_CTX: _address(ctx),
-            k.X_NCTX: ctx.size, k.X_JT: 0 if jt is None else _address(jt),
-            k.X_JTW: 0 if jt is None else jt.shape[1],
-            k.X_OUTIDX: _address(keep['outidx']), k.X_NOUT: len(cfg.joints),
-            k.X_OUT: _address(keep['out']),
-            k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0,
-        }
-        for name, word in (('inpos', k.X_INPOS), ('invel', k.X_INVEL), ('q', k.X_Q),
-                           ('v', k.X_V), ('tau', k.X_TAU), ('azero', k.X_AZERO),
-                           ('wzero', k.X_WZERO), ('a', k.X_A), ('w', k.X_W), ('R', k.X_R),
-                           ('p', k.X_P), ('Vs', k.X_VS), ('Vd', k.X_VD), ('F', k.X_F),
-                           ('Ps', k.X_PS)):
-            words[word] = _address(keep[name])
-        keep['cfg'] = cfg
-        words.update(self._held_inputs(keep))
-        for name, template, buf_word, off_word, msg_word in (
-                ('out', cfg.torques, k.X_OUTBUF, k.X_OUTOFF, k.X_OUTMSG),
-                ('cmd', cfg.command, k.X_CMDBUF, k.X_CMDOFF, k.X_CMDMSG)):
-            if template is None:
-                words[msg_word] = 0
-                continue
-            data = np.frombuffer(bytes(template.buf), np.uint8).copy()
-            message = rcl_ffi.SerializedMessage()
-            self._rcl.borrowed(message, _address(data), data.size)
-            keep[name + 'buf'], keep[name + 'msg'] = data, message
-            words[buf_word], words[off_word] = _address(data), template.offset
-            words[msg_word] = ctypes.addressof(message)
-            if name == 'out':
-                words[k.X_OUTLEN] = data.size
-        words[k.H_PUB] = self._node.publisher_pointer('torques')
-        words[k.H_CMD] = self._node.publisher_pointer('command')
-        return words, keep
-
-    def _held_inputs(self, keep: Dict[str, Any]) -> Dict[int, int]:
+    def _carry_over(self, cfg) -> None:
         """
-        Copy the held θ̈_d and tip wrench into ``keep``'s arrays; return their words.
+        Make a new configuration's context at once, from the last plain layout's bytes.
 
-        The caller holds the mutex once the callback can see those arrays.
+        So that a model install (a reload, a payload change, live gravity) does not hand the
+        next states to Python, which may still share the GIL with the build that preceded it.
+        The observer starts over on the new configuration, as the Python path would do on its
+        first state.
         """
-        path, k, cfg = self._path, self._k, keep['cfg']
-        words = {k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0}
-        settings = cfg.settings
-        acc = path._acc
-        if acc is not None and acc[1] is cfg.base_model:
-            np.copyto(keep['a'], acc[2])
-            words[k.X_A_UNTIL] = _deadline(acc[0], settings.acceleration_timeout)
-        wrench = path._wrench
-        if wrench is not None and wrench[1] is cfg.base_model:
-            words[k.X_W_UNTIL] = _deadline(wrench[0], settings.wrench_timeout)
-            if wrench[2] is None:
-                np.copyto(keep['w'], wrench[3])
-                words[k.X_W_MODE] = k.W_TIP
-            else:
-                words[k.X_W_MODE] = k.W_PYTHON
-        return words
+        path = self._path
+        answered = path.answered
+        if cfg is None or answered is None or answered[0] is cfg:
+            return
+        entry = joint_state_entry(cfg, answered[2])
+        if (isinstance(entry, Refusal) or entry.refusal is not None or entry.take is None
+                or entry.record.size or not entry.answer):
+            return
+        path.answered = (cfg, entry, answered[2])
+        observer = path.observer
+        if observer is not None and (observer.state is None or observer.state.cfg is not cfg):
+            observer.start(cfg)
+
+    def observer_counts(self) -> Dict[str, int]:
+        """Return the observer counts of the compiled path (ObserverPath.report adds them)."""
+        T, k = self._table, self._k
+        return {'observed': int(T[k.C_OBSERVED]), 'restarts': int(T[k.C_OBS_RESTARTS]),
+                'nonfinite_effort': int(T[k.C_OBS_FAILED])}
+
+    def listening(self, topic: str, listened: bool) -> None:
+        """Publish r or F from the compiled path only while ``topic`` has subscribers."""
+        word = self._k.X_LISTEN_R if topic == 'external_torques' else self._k.X_LISTEN_F
+        self._table[word] = int(listened)
+
+    def _drain_events(self) -> None:
+        """Publish the collision onsets the compiled path found (the hot lock held)."""
+        T, k, keep = self._table, self._k, self._keep
+        if 'estamp' not in keep or T[k.E_HEAD] == T[k.E_TAIL]:
+            return
+        observer, state = self._path.observer, keep['state']
+        while True:
+            with self._locked():
+                head, tail = int(T[k.E_HEAD]), int(T[k.E_TAIL])
+                if head == tail:
+                    return
+                slot = tail % native_context.EVENTS
+                stamp = int(keep['estamp'][slot])
+                joints = np.flatnonzero(keep['emask'][slot])
+                r = keep['er'][slot].copy()
+                T[k.E_TAIL] = tail + 1
+            onsets = [obs_mod.Crossing(stamp, int(j), float(r[j])) for j in joints]
+            if onsets and observer is not None and state.monitor is not None:
+                state.monitor.record(onsets)
+                observer.collision(state, onsets, _STAMP.pack(*divmod(stamp, _NS)))
 
     # ------------------------------------------------------------------ teardown
     def close(self) -> None:
@@ -328,6 +310,12 @@ class NativeJointStates:
             pass
         with self._locked():   # a callback still running finishes first
             self._table[self._k.X_ON] = 0
+        observer = self._path.observer
+        if observer is not None and observer.native == self.observer_counts:
+            # What the compiled path counted stays counted: it becomes the Python side's.
+            for key, value in self.observer_counts().items():
+                observer.counts[key] += value
+            observer.native = None
         os.eventfd_write(self._efd, 1)
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
