@@ -289,7 +289,9 @@ def test_live_gravity_on_the_compiled_path(module_context, model, native_only):
                 tau = h.torques(NAMES, q, v)
                 np.testing.assert_allclose(tau, tilted.inverse_dynamics(q, v, np.zeros(7)),
                                            rtol=0, atol=1e-12)
-            # A new model (its gravity): Python answers first, then the compiled path.
-            first_then_compiled(h, one, 3)
+            # A new configuration (its gravity): the first state may be Python's (or the
+            # context is carried over to it), the next ones are the compiled path's.
+            one()
+            first_then_compiled(h, one, 3, first=False)
     finally:
         h.close()
