@@ -131,6 +131,7 @@ def test_reload_under_1khz_traffic(module_context, hot_path):
     def on_answer(msg: JointState) -> None:
         with h.cond:
             got[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = np.array(msg.effort)
+
     def stream():
         period, t = 0.001, time.monotonic()
         while not stop.is_set():
