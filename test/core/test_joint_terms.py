@@ -7,6 +7,7 @@ friction against its formula, evaluated independently here; forward dynamics inv
 dynamics with every term; batches equal single states; friction with zero offset dissipates.
 """
 from invdyn_ros import ModelParameters, ParametersError, RobotModel
+from invdyn_ros.errors import DynamicsError
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -99,6 +100,24 @@ def test_friction_with_zero_offset_dissipates():
     model = model.with_parameters(_params(model, RNG, offset=False))
     v = RNG.normal(0.0, 2.0, (500, model.nq))
     assert np.all(v * model.friction_torques(v) >= 0.0)
+
+
+def test_joint_terms_that_overflow_are_refused():
+    # A friction velocity or an acceleration whose terms overflow to inf: DynamicsError, never
+    # an inf torque (the finiteness check once ran under fast-math, which folded it to True).
+    model = RobotModel.from_urdf_string(urdf_text('ur6'))
+    model = model.with_parameters(ModelParameters.from_dict({
+        'invdyn_model_parameters': 1, 'robot': model.robot_name,
+        'joints': {name: {'friction': {'coulomb': 1.5, 'viscous': 30.0}, 'armature': 0.2}
+                   for name in model.joint_names}}, 'test'))
+    zero = np.zeros(model.nq)
+    huge = np.full(model.nq, 1e308)
+    for args in ((zero, zero, zero, None, huge), (zero, zero, huge, None, None)):
+        with pytest.raises(DynamicsError):
+            model.inverse_dynamics(*args)
+    with pytest.raises(DynamicsError):
+        model.inverse_dynamics(np.zeros((3, model.nq)), np.zeros((3, model.nq)),
+                               np.zeros((3, model.nq)), None, np.full((3, model.nq), 1e308))
 
 
 def test_a_model_without_parameters_adds_nothing():

@@ -22,24 +22,39 @@ def _friction(jt: FloatArray, j: int, v: float) -> float:
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def add_one(jt: FloatArray, a: FloatArray, vf: FloatArray, tau: FloatArray) -> bool:
-    """Add armature·a + τ_f(vf) to τ (n,) in place, for one state; answer whether τ is finite."""
-    finite = True
+def _add_one(jt: FloatArray, a: FloatArray, vf: FloatArray, tau: FloatArray) -> None:
     for j in range(tau.shape[0]):
         tau[j] += jt[j, ARMATURE] * a[j] + _friction(jt, j, vf[j])
-        finite = finite and np.isfinite(tau[j])
-    return finite
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def add_many(jt: FloatArray, A: FloatArray, VF: FloatArray, Tau: FloatArray) -> bool:
-    """Add armature·a + τ_f(vf) to τ (N, n) in place, for a batch; answer whether τ is finite."""
-    finite = True
+def _add_many(jt: FloatArray, A: FloatArray, VF: FloatArray, Tau: FloatArray) -> None:
     for s in range(Tau.shape[0]):
         for j in range(Tau.shape[1]):
             Tau[s, j] += jt[j, ARMATURE] * A[s, j] + _friction(jt, j, VF[s, j])
-            finite = finite and np.isfinite(Tau[s, j])
-    return finite
+
+
+# The finiteness checks are compiled without fast-math: under its flags LLVM folded
+# np.isfinite of the sum to True (an overflow to inf was answered as finite, numba 0.68).
+@njit(cache=True)
+def add_one(jt: FloatArray, a: FloatArray, vf: FloatArray, tau: FloatArray) -> bool:
+    """Add armature·a + τ_f(vf) to τ (n,) in place, for one state; answer whether τ is finite."""
+    _add_one(jt, a, vf, tau)
+    for j in range(tau.shape[0]):
+        if not np.isfinite(tau[j]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def add_many(jt: FloatArray, A: FloatArray, VF: FloatArray, Tau: FloatArray) -> bool:
+    """Add armature·a + τ_f(vf) to τ (N, n) in place, for a batch; answer whether τ is finite."""
+    _add_many(jt, A, VF, Tau)
+    for s in range(Tau.shape[0]):
+        for j in range(Tau.shape[1]):
+            if not np.isfinite(Tau[s, j]):
+                return False
+    return True
 
 
 @njit(cache=True, fastmath=FASTMATH)
