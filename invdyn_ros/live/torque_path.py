@@ -70,7 +70,8 @@ class TorquePath:
         """What feedforward_state 'desired' uses now, for the diagnostics."""
         self.answered: Optional[Tuple[Config, JointStateEntry, bytes]] = None
         """The configuration, layout and bytes of the last joint state answered the plain way
-        (every model joint named): what the compiled path (node/native_path.py) answers on."""
+        (every model joint named, no trajectory): what the compiled path (node/native_path.py)
+        answers on."""
 
     # ------------------------------------------------------------------ joint states
     def joint_state(self, buf: bytes) -> None:
@@ -139,7 +140,7 @@ class TorquePath:
         stamp = cdr.stamp(buf, entry.layout)
         self.publish(out.message(stamp), command)
         activity.counts['feedforward_torques'] += 1
-        if take is not None and not entry.record.size:
+        if take is not None:
             answered = self.answered
             if answered is None or answered[1] is not entry or answered[0] is not cfg:
                 self.answered = (cfg, entry, buf)

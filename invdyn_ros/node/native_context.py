@@ -44,7 +44,7 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         return None, {}
     entry = answered[1]
     layout = entry.layout
-    if layout.order != '<' or entry.take is None or entry.record.size:
+    if layout.order != '<' or entry.take is None or not entry.answer:
         return None, {}
     model = cfg.terms.model
     fb, ctx, jt = model.kernel_arrays()
@@ -83,6 +83,12 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
                        ('Ps', k.X_PS)):
         words[word] = _address(keep[name])
     keep['cfg'] = cfg
+    words[k.X_NREC] = entry.record.size
+    if entry.record.size:
+        hold = path._held(cfg)   # the torque path's JointHold, written by either path
+        keep['rec'], keep['hold'] = np.ascontiguousarray(entry.record, np.int64), hold
+        words.update({k.X_REC: _address(keep['rec']), k.X_HOLDQ: _address(hold.q),
+                      k.X_HOLDV: _address(hold.v), k.X_HOLDT: _address(hold.t)})
     words.update(held_inputs(native, keep))
     for name, template, buf_word, off_word, msg_word in (
             ('out', cfg.torques, k.X_OUTBUF, k.X_OUTOFF, k.X_OUTMSG),

@@ -52,7 +52,9 @@ import numpy as np
  E_STAMP, E_MASK, E_R, E_CAP, E_HEAD, E_TAIL,
  C_OBSERVED, C_OBS_RESTARTS, C_OBS_FAILED, C_EVENTS_LOST,
  X_ORW, X_OPW, X_OS, X_OV, X_ODS, X_OHC, X_OCC, X_OJ, X_OA, X_OU,
- TABLE_SIZE) = range(128)
+ # joints outside `joints` that the message names: held for later partial messages
+ X_NREC, X_REC, X_HOLDQ, X_HOLDV, X_HOLDT,
+ TABLE_SIZE) = range(133)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
@@ -159,6 +161,15 @@ def _answer(T, slot, now) -> bool:
     for k in range(n):
         if not (np.isfinite(q[k]) and np.isfinite(v[k])):
             return False   # Python refuses it, naming the joints
+    nrec = _n(T[X_NREC])
+    if nrec > 0:   # JointHold.record's rules, on its arrays (receipt time in seconds)
+        rec = carray(_i64(T[X_REC]), (nrec,))
+        hold_q = carray(_f64(T[X_HOLDQ]), (n,))
+        hold_v = carray(_f64(T[X_HOLDV]), (n,))
+        hold_t = carray(_f64(T[X_HOLDT]), (n,))
+        for i in range(nrec):
+            j = rec[i]
+            hold_q[j], hold_v[j], hold_t[j] = q[j], v[j], now * 1e-9
     observe = T[X_OBS] != _ZERO
     if observe:
         tau_m = carray(_f64(T[X_TAUM]), (n,))

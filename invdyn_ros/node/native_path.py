@@ -259,7 +259,7 @@ class NativeJointStates:
             return
         entry = joint_state_entry(cfg, answered[2])
         if (isinstance(entry, Refusal) or entry.refusal is not None or entry.take is None
-                or entry.record.size or not entry.answer):
+                or not entry.answer):
             return
         path.answered = (cfg, entry, answered[2])
         observer = path.observer

@@ -295,3 +295,29 @@ def test_live_gravity_on_the_compiled_path(module_context, model, native_only):
             first_then_compiled(h, one, 3, first=False)
     finally:
         h.close()
+
+
+def test_a_subset_of_joints_on_the_compiled_path_holds_the_others(module_context, model,
+                                                                  native_only):
+    # `joints` leaves joint6 and joint7 out: full states are answered compiled, and their
+    # joint6/joint7 values are held for a partial state (joints 1-5 only), as Python holds them.
+    joints = NAMES[:5]
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP, joints=joints))
+    try:
+        rng = np.random.default_rng(15)
+        last = {}
+
+        def one():
+            q, v, _a = random_states(rng, ARM, model.joint_names)
+            tau = h.torques(NAMES, q, v)
+            np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, np.zeros(7))[:5],
+                                       rtol=0, atol=1e-12)
+            last['q'], last['v'] = q, v
+        first_then_compiled(h, one, 5)
+        q, v, _a = random_states(rng, ARM, model.joint_names)
+        q[5:], v[5:] = last['q'][5:], last['v'][5:]   # what the last compiled state held
+        tau = h.torques(joints, q[:5], v[:5])
+        np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, np.zeros(7))[:5],
+                                   rtol=0, atol=1e-12)
+    finally:
+        h.close()
