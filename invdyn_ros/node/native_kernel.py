@@ -54,12 +54,16 @@ import numpy as np
  X_ORW, X_OPW, X_OS, X_OV, X_ODS, X_OHC, X_OCC, X_OJ, X_OA, X_OU,
  # joints outside `joints` that the message names: held for later partial messages
  X_NREC, X_REC, X_HOLDQ, X_HOLDV, X_HOLDT,
- TABLE_SIZE) = range(133)
+ # the other inputs (desired_accelerations, tip_wrench, gravity): taken into the ring, tagged
+ R_TAGS, H_IN1, H_IN2, H_IN3, C_QUEUED,
+ TABLE_SIZE) = range(138)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
 """X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one Python must re-express."""
 CLOCK_MONOTONIC = 1
+TAG_JOINT_STATES = 0
+"""R_TAGS: a slot's topic, 0 for joint_states, k for the input subscription H_INk."""
 _ZERO = np.uint64(0)
 _ONE = np.uint64(1)
 _F_M = (3, 4, 5, 0, 1, 2)
@@ -345,9 +349,31 @@ def _monitor(T, stamp, r, active, any_active) -> None:
 
 @njit(cache=True)
 def _take_all(T) -> bool:
-    """Take every waiting message (the mutex held); answer whether Python has some to do."""
+    """
+    Take every waiting message (the mutex held); answer whether Python has some to do.
+
+    The other inputs first, each into the ring (Python applies them), then the joint states: a
+    joint state queues behind anything in the ring, so the torque path sees every topic in the
+    order the messages were taken, as one executor would run their callbacks.
+    """
     wake = False
     cap = T[R_CAP]
+    tags = carray(_u8(T[R_TAGS]), (_n(cap),))
+    for tag in range(1, 4):
+        sub = T[H_IN1 + tag - 1]
+        if sub == _ZERO:
+            continue
+        while True:
+            head, tail = T[R_HEAD], T[R_TAIL]
+            if head - tail >= cap:
+                T[R_BLOCKED] = _ONE
+                return True
+            slot = T[R_SLOTS] + (head % cap) * np.uint64(SLOT_BYTES)
+            if _call4(T[F_TAKE], sub, slot, _ZERO, _ZERO) != 0:
+                break
+            tags[head % cap] = tag
+            T[R_HEAD] = head + _ONE
+            wake = True
     while True:
         head, tail = T[R_HEAD], T[R_TAIL]
         if head - tail >= cap:
@@ -361,7 +387,9 @@ def _take_all(T) -> bool:
         T[C_LAST_NS] = now
         events = T[E_HEAD]
         if T[X_ON] == _ZERO or head != tail or not _answer(T, slot, now):
+            tags[head % cap] = TAG_JOINT_STATES
             T[R_HEAD] = head + np.uint64(1)
+            T[C_QUEUED] += _ONE
             wake = True
         elif T[E_HEAD] != events:   # a collision onset: Python publishes the event
             wake = True

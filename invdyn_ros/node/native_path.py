@@ -25,7 +25,7 @@ import os
 from pathlib import Path
 import struct
 import threading
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from invdyn_ros.live import observer as obs_mod
 from invdyn_ros.live.layouts import joint_state_entry, Refusal
@@ -70,11 +70,20 @@ def _address(array: np.ndarray) -> int:
     return int(array.ctypes.data)
 
 
+class Input(NamedTuple):
+    """Another input topic taken through the ring: ``handle(bytes)`` applies one message."""
+
+    topic: str
+    msg_type: Any
+    qos: QoSProfile
+    handle: Callable[[bytes], None]
+
+
 class NativeJointStates:
     """The joint_states subscription of ``node`` on the compiled callback, or Unavailable."""
 
-    def __init__(self, node: Any, path: TorquePath, qos: QoSProfile,
-                 hot_lock: threading.Lock) -> None:
+    def __init__(self, node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
+                 inputs: Sequence[Input] = ()) -> None:
         self._rcl = rcl = rcl_ffi.bind()
         self._k = k = _kernel()
         self._node, self._path, self.hot_lock = node, path, hot_lock
@@ -92,13 +101,14 @@ class NativeJointStates:
         self._stopping = False
         self._sync_lock = threading.Lock()
         self._key: Tuple[int, ...] = ()
-        self._inputs: Tuple[int, ...] = ()
+        self._held_key: Tuple[int, ...] = ()
         self._objects: Tuple[Any, ...] = ()
         self._keep: Dict[str, Any] = {}
-        check_is_valid_msg_type(JointState)
-        with node.handle:
-            self._sub = _rclpy.Subscription(node.handle, JointState, 'joint_states',
-                                            qos.get_c_qos_profile())
+        self._tags = np.zeros(RING, np.uint8)
+        self._sub = self._subscribe(JointState, 'joint_states', qos)
+        # The other inputs through the same ring, so that Python applies every topic in the
+        # order its messages were taken (an acceleration sent before a state is used for it).
+        self._inputs = [(self._subscribe(i.msg_type, i.topic, i.qos), i) for i in inputs[:3]]
         # No QoS-event handlers: waiting on this reader's events in a wait set wakes on every
         # message the callback takes (measured: a busy executor thread). The graph is checked
         # instead, in the diagnostics thread (:meth:`check_publishers`).
@@ -111,24 +121,39 @@ class NativeJointStates:
                             (k.F_NOTIFY, a['notify']), (k.H_SUB, self._sub.pointer),
                             (k.H_MUTEX, _address(self._mutex)), (k.H_EVENTFD, self._efd),
                             (k.H_TIMESPEC, _address(self._timespec)),
-                            (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING)):
+                            (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING),
+                            (k.R_TAGS, _address(self._tags))):
             T[word] = value
+        for word, (sub, _) in zip((k.H_IN1, k.H_IN2, k.H_IN3), self._inputs):
+            T[word] = sub.pointer
         if path.observer is not None:
             path.observer.native = self.observer_counts
         self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
         self._thread.start()
         try:
-            rcl.set_callback(self._sub.pointer, k.on_joint_states.address, _address(T))
+            for sub in [self._sub] + [sub for sub, _ in self._inputs]:
+                rcl.set_callback(sub.pointer, k.on_joint_states.address, _address(T))
         except rcl_ffi.Unavailable:
             self.close()
             raise
+
+    def _subscribe(self, msg_type: Any, topic: str, qos: QoSProfile) -> Any:
+        check_is_valid_msg_type(msg_type)
+        node = self._node
+        with node.handle:
+            return _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
+
+    @property
+    def topics(self) -> List[str]:
+        """Return the input topics this path subscribes (joint_states first)."""
+        return ['joint_states'] + [i.topic for _, i in self._inputs]
 
     # ------------------------------------------------------------------ counters
     def counts(self) -> Tuple[int, int, Optional[float]]:
         """Return (joint states, torques answered) by the compiled path, last receipt [s]."""
         T, k = self._table, self._k
         last = int(T[k.C_LAST_NS])
-        slow = int(T[k.R_HEAD])  # queued for Python, which counts those itself
+        slow = int(T[k.C_QUEUED])  # queued for Python, which counts those itself
         return (int(T[k.C_TAKEN]) - slow, int(T[k.C_ANSWERED]),
                 last / _NS if last else None)
 
@@ -137,7 +162,7 @@ class NativeJointStates:
         T, k = self._table, self._k
         failed = int(T[k.C_PUBLISH_FAILED])
         return (f'native: {int(T[k.C_ANSWERED])} of {int(T[k.C_TAKEN])} joint states answered '
-                f'in the DDS callback, {int(T[k.R_HEAD])} handed to Python'
+                f'in the DDS callback, {int(T[k.C_QUEUED])} handed to Python'
                 + (f', {failed} publishes refused by rcl' if failed else ''))
 
     @property
@@ -200,8 +225,12 @@ class NativeJointStates:
                     return
                 slot = self._slots[tail % cap]
                 buf = ctypes.string_at(slot.buffer, slot.buffer_length)
+                tag = int(self._tags[tail % cap])
             with self.hot_lock:
-                self._path.joint_state(buf)
+                if tag == k.TAG_JOINT_STATES:
+                    self._path.joint_state(buf)
+                else:
+                    self._inputs[tag - 1][1].handle(buf)
                 self.sync()
             # Only now is the slot free: until then the compiled path queues behind it.
             with self._locked():
@@ -223,7 +252,7 @@ class NativeJointStates:
         inputs = (path._acc, path._wrench)
         key, held = tuple(map(id, structure)), tuple(map(id, inputs))
         with self._sync_lock:
-            if key == self._key and held == self._inputs:
+            if key == self._key and held == self._held_key:
                 return
             T = self._table
             self._drain_events()   # onsets found on the context about to be replaced
@@ -242,7 +271,7 @@ class NativeJointStates:
                         T[self._k.X_ON] = 1
                 # Old arrays go only now: the callback reads them under the mutex alone.
                 self._keep = keep
-            self._key, self._inputs, self._objects = key, held, structure + inputs
+            self._key, self._held_key, self._objects = key, held, structure + inputs
 
     def _carry_over(self, cfg) -> None:
         """
@@ -304,10 +333,12 @@ class NativeJointStates:
         if self._stopping:
             return
         self._stopping = True
-        try:
-            self._rcl.set_callback(self._sub.pointer, None, 0)
-        except rcl_ffi.Unavailable:
-            pass
+        subs = [self._sub] + [sub for sub, _ in getattr(self, '_inputs', [])]
+        for sub in subs:
+            try:
+                self._rcl.set_callback(sub.pointer, None, 0)
+            except rcl_ffi.Unavailable:
+                pass
         with self._locked():   # a callback still running finishes first
             self._table[self._k.X_ON] = 0
         observer = self._path.observer
@@ -319,7 +350,8 @@ class NativeJointStates:
         os.eventfd_write(self._efd, 1)
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
-        self._sub.destroy_when_not_in_use()
+        for sub in subs:
+            sub.destroy_when_not_in_use()
         os.close(self._efd)
         for slot in self._slots:
             self._rcl.release(slot)
@@ -349,14 +381,17 @@ class _Mutex:
             path._pump(path._table_address, 0)
 
 
-def create(node: Any, path: TorquePath, qos: QoSProfile,
-           hot_lock: threading.Lock) -> Optional[NativeJointStates]:
+def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
+           inputs: Sequence[Input] = ()) -> Optional[NativeJointStates]:
     """Return the native subscription, or None (logged) where this process cannot run it."""
     try:
-        return NativeJointStates(node, path, qos, hot_lock)
+        return NativeJointStates(node, path, qos, hot_lock, inputs)
     except rcl_ffi.Unavailable as err:
         node.get_logger().warning(f'hot path: python ({err})')
-        return None
+    except Exception as err:  # noqa: B902 - another numba or rclpy: run, on the Python path
+        node.get_logger().warning(f'hot path: python (the native path failed to start: '
+                                  f'{type(err).__name__}: {err})')
+    return None
 
 
-__all__: List[str] = ['ENV', 'KINDS', 'NativeJointStates', 'choose', 'create']
+__all__: List[str] = ['ENV', 'Input', 'KINDS', 'NativeJointStates', 'choose', 'create']

@@ -39,6 +39,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
@@ -209,31 +210,29 @@ class InverseDynamicsNode(Node):
                      'callback_group': self.hot_group, 'raw': True}
         path = self.path
         if self.hot_path == 'native':
-            self._native = native_path.create(self, path, stream, self.hot_lock)
-        subs = []
-        if self._native is None:
-            self.hot_path = 'python'
-            subs.append(self.create_subscription(JointState, 'joint_states', path.joint_state,
-                                                 stream, callback_group=self.hot_group,
-                                                 raw=True))
-        self.get_logger().info(f'hot path: {self.hot_path}')
-        self.activity.native = self._native.counts if self._native is not None else None
-        return subs + [
+            inputs = [native_path.Input('desired_accelerations', JointTrajectory, qos,
+                                        path.accelerations),
+                      native_path.Input('tip_wrench', WrenchStamped, qos, path.wrench)]
+            topic = self._settings.gravity_topic
+            if topic:
+                inputs.append(native_path.Input(topic, Vector3Stamped, qos, self._gravity_bytes))
+            self._native = native_path.create(self, path, stream, self.hot_lock, inputs)
+        self.get_logger().info(f'hot path: {"native" if self._native else "python"}')
+        if self._native is not None:
+            self.activity.native = self._native.counts
+            return []
+        self.hot_path = 'python'
+        self.activity.native = None
+        return [
+            self.create_subscription(JointState, 'joint_states', path.joint_state, stream,
+                                     callback_group=self.hot_group, raw=True),
             self.create_subscription(JointTrajectory, 'desired_accelerations',
-                                     self._serialised(path.accelerations), qos, **quiet_sub),
-            self.create_subscription(WrenchStamped, 'tip_wrench', self._serialised(path.wrench),
-                                     qos, **quiet_sub)] + self._gravity_subscription(qos)
+                                     path.accelerations, qos, **quiet_sub),
+            self.create_subscription(WrenchStamped, 'tip_wrench', path.wrench, qos,
+                                     **quiet_sub)] + self._gravity_subscription(qos)
 
-    def _serialised(self, callback: Callable) -> Callable:
-        """Return ``callback`` run under the hot lock, the compiled path updated after it."""
-        if self._native is None:
-            return callback
-
-        def run(*args) -> None:
-            with self.hot_lock:
-                callback(*args)
-                self._sync()
-        return run
+    def _gravity_bytes(self, buf: bytes) -> None:
+        self._on_gravity(deserialize_message(buf, Vector3Stamped))
 
     def _sync(self) -> None:
         native = self._native
@@ -263,8 +262,7 @@ class InverseDynamicsNode(Node):
         topic = self._settings.gravity_topic
         if not topic:
             return []
-        return [self.create_subscription(Vector3Stamped, topic,
-                                         self._serialised(self._on_gravity), qos,
+        return [self.create_subscription(Vector3Stamped, topic, self._on_gravity, qos,
                                          callback_group=self.hot_group)]
 
     def _start(self) -> None:

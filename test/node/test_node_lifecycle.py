@@ -66,10 +66,10 @@ class Managed(Harness):
         return future.result().current_state.label
 
     def input_subscriptions(self):
-        """Return the node's subscriptions to its three inputs (rclpy's, and the native one)."""
+        """Return the node's subscriptions to its three inputs (rclpy's, or the native path's)."""
         found = [s.topic_name.rsplit('/', 1)[-1] for s in self.node.subscriptions]
         if self.node.native is not None:
-            found.append('joint_states')
+            found += self.node.native.topics
         return [name for name in found if name in INPUTS]
 
     def send_effort(self, stamp, tau) -> None:
