@@ -31,6 +31,7 @@ from typing import Any, List, Optional
 
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import settings as settings_mod
+from invdyn_ros.node import lean
 from invdyn_ros.node import node as node_mod
 from invdyn_ros.node.node import InverseDynamicsNode, NODE_NAME, StartupError
 from invdyn_ros.node.params import DESCRIPTORS
@@ -83,6 +84,8 @@ class ManagedInverseDynamicsNode(InverseDynamicsNode, LifecycleNode):
             self.observer.reset()
         self._active = True
         self._subs = self._create_subscriptions()
+        if self._freeze_gc:
+            lean.trim_compiler()  # the compiled callback is loaded: node/lean.py
         return SUCCESS
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:

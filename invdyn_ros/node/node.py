@@ -28,7 +28,7 @@ from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
-from invdyn_ros.node import native_path, params
+from invdyn_ros.node import lean, native_path, params
 from invdyn_ros.node.diagnostics import Activity, inputs_status, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -271,6 +271,7 @@ class InverseDynamicsNode(Node):
         self.add_post_set_parameters_callback(self._post_set_parameters)
         if self._freeze_gc:
             gc.freeze()  # start-up's objects: imports, kernels
+            lean.trim_compiler()  # the kernels are loaded: node/lean.py
 
     @property
     def config(self) -> Optional[Config]:
@@ -284,6 +285,7 @@ class InverseDynamicsNode(Node):
             self._sync()
         if self._freeze_gc:
             gc.freeze()
+            lean.trim_compiler()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
                                f'{", ".join(cfg.joints)}')
         # What the loader fixed up in the URDF, once per loaded description (not per payload).

@@ -15,5 +15,7 @@ def main(args: Optional[List[str]] = None) -> int:
     """Run invdyn_node (see :func:`invdyn_ros.node.managed.main`: either node class)."""
     from invdyn_ros.live import builder
     builder.start_spare()
+    from invdyn_ros.node import lean
+    lean.import_numba()   # before anything else imports it: see node/lean.py
     from invdyn_ros.node.managed import main as run_node
     return run_node(args)
