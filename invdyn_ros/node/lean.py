@@ -16,7 +16,9 @@ sits at about 200 MB, nearly all of it imports and the compiler, not the node's 
 with those two imports refused, so numba records that neither is there: the kernels use no BLAS
 call (numba would import scipy for one when it compiles it, not at start) and no coverage run
 measures the node (under ``COVERAGE_PROCESS_START`` coverage is imported first and kept).
-:func:`trim_compiler` (after start-up, each model install and each activation) tells the kernel
+:func:`trim_compiler` (at the end of start-up, and of each activation of the managed node, once
+the compiled joint-state callback is loaded; ~10 ms, mostly the kernel writing smaps, GIL
+released; a model reload compiles nothing, so it does not trim again) tells the kernel
 that the process no longer needs libllvmlite's *clean, read-only* file pages
 (``madvise(MADV_DONTNEED)``): they leave the process's resident set, stay in the page cache,
 and a later compile (a new kernel signature) faults them back in like any first use; a mapping
@@ -34,7 +36,9 @@ from typing import List, Tuple
 ENV = 'INVDYN_LEAN'
 _MADV_DONTNEED = 4
 _LIBRARY = 'libllvmlite'
-_HEAD = re.compile(r'^([0-9a-f]+)-([0-9a-f]+) (\S+) \S+ \S+ \S+\s*(.*)$')
+_HEAD = re.compile(r'^([0-9a-f]+)-([0-9a-f]+) (\S+) \S+ \S+ \S+\s*(.*)$', re.MULTILINE)
+_NEXT_HEAD = re.compile(r'^[0-9a-f]+-[0-9a-f]+ ', re.MULTILINE)
+_ANONYMOUS = re.compile(r'^Anonymous:\s+(\d+) kB', re.MULTILINE)
 _REFUSED = ('scipy.linalg', 'coverage')
 
 
@@ -66,18 +70,19 @@ def import_numba() -> None:
 def _clean_mappings(smaps: str) -> List[Tuple[int, int]]:
     """Return (start, end) of libllvmlite's read-only mappings without private pages."""
     found: List[Tuple[int, int]] = []
-    current = None
-    for line in smaps.splitlines():
-        head = _HEAD.match(line)
-        if head:
-            start, end, perms, path = head.groups()
-            current = None
-            if _LIBRARY in path and 'w' not in perms:
-                current = (int(start, 16), int(end, 16))
-        elif current is not None and line.startswith('Anonymous:'):
-            if int(line.split()[1]) == 0:
-                found.append(current)
-            current = None
+    at = smaps.find(_LIBRARY)
+    while at >= 0:   # only the library's blocks are parsed: smaps has ~25 lines per mapping
+        line_start = smaps.rfind('\n', 0, at) + 1
+        head = _HEAD.match(smaps, line_start, smaps.find('\n', at) % (len(smaps) + 1))
+        at = smaps.find(_LIBRARY, at + len(_LIBRARY))
+        if head is None or 'w' in head.group(3) or _LIBRARY not in head.group(4):
+            continue
+        following = smaps.find('\n', line_start)
+        end_block = _NEXT_HEAD.search(smaps, following + 1) if following >= 0 else None
+        block = smaps[following + 1:end_block.start() if end_block else len(smaps)]
+        anonymous = _ANONYMOUS.search(block)
+        if anonymous is not None and int(anonymous.group(1)) == 0:
+            found.append((int(head.group(1), 16), int(head.group(2), 16)))
     return found
 
 

@@ -285,7 +285,6 @@ class InverseDynamicsNode(Node):
             self._sync()
         if self._freeze_gc:
             gc.freeze()
-            lean.trim_compiler()
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
                                f'{", ".join(cfg.joints)}')
         # What the loader fixed up in the URDF, once per loaded description (not per payload).

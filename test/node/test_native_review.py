@@ -1,0 +1,79 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+Review of the native joint-state path (node/native_path.py, node/native_kernel.py).
+
+A full ring: once Python falls behind by ``native_path.RING`` taken messages, the compiled
+callback leaves the next ones in rcl's queue (``R_BLOCKED``). When Python has caught up, nothing
+takes them until another joint state arrives: after a burst, the last states of it wait for the
+next one, however long that is (measured: 1024 of 1044 handled, the other 20 only once a
+1045th state came). The issue's contract is that every joint state is answered. The test is
+marked xfail (strict): the fix belongs to native_path.py, and the marker goes with it.
+"""
+import time
+
+from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT
+import pytest
+
+
+def _handled(h: Harness) -> int:
+    """Return the joint states the node handled: by the Python path and answered natively."""
+    native = h.node.native
+    return h.node.activity.counts['joint_states'] + (native.counts()[0] if native else 0)
+
+
+@pytest.mark.xfail(strict=True, reason='review finding: states left in rcl while the ring was '
+                   'full wait for the next joint state (native_path._drain never takes them)')
+def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context):
+    """A burst longer than the ring, Python held back meanwhile: every state is handled."""
+    from invdyn_ros.node import native_path
+    h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0'))
+    try:
+        native = h.node.native
+        if native is None:
+            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
+        h.torques(NAMES, Q)                       # the Python path answers, the context is on
+        extra = 20                                # fewer than rcl's queue (STREAM_DEPTH) keeps
+        before = _handled(h)
+        with h.node.hot_lock:                     # Python busy: what it must answer waits
+            for _ in range(native_path.RING + extra):
+                # With velocities: another layout, so each goes to the ring, in order.
+                h.send_state(NAMES, Q, [0.1] * len(NAMES))
+            k = native._k
+            h.wait(lambda: int(native._table[k.R_BLOCKED]) == 1, 'the ring to fill')
+        h.wait(lambda: _handled(h) - before >= native_path.RING, 'the ring drained',
+               timeout=30.0)
+        # No further joint state: the ones left in rcl's queue must still be taken.
+        h.wait(lambda: _handled(h) - before == native_path.RING + extra,
+               f'the {extra} states left in rcl while the ring was full to be handled '
+               f'(handled {_handled(h) - before} of {native_path.RING + extra})',
+               timeout=TIMEOUT)
+    finally:
+        h.close()
+
+
+@pytest.mark.xfail(strict=True, reason='review finding: _close_native drops the compiled '
+                   "path's counts from Activity, so the next rates go negative")
+def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
+    """The joint_states count a diagnostics status reports never goes down at deactivate."""
+    from lifecycle_msgs.msg import Transition
+    from test_node_lifecycle import start
+    h = start(ros_context, robot_description=ARM, tip_link='tool0')
+    try:
+        assert h.transition(Transition.TRANSITION_CONFIGURE)
+        assert h.transition(Transition.TRANSITION_ACTIVATE)
+        h.wait_active_io()
+        if h.node.native is None:
+            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
+        for _ in range(20):                        # the first by Python, the rest natively
+            h.torques(NAMES, Q)
+        h.wait(lambda: h.node.native.counts()[1] > 0, 'a state answered natively')
+        name = h.node.get_fully_qualified_name()
+        activity = h.node.activity
+        activity.status(name, h.node.config, time.monotonic())
+        handled = activity._prev[1]['joint_states']
+        assert handled >= 20
+        assert h.transition(Transition.TRANSITION_DEACTIVATE)
+        activity.status(name, h.node.config, time.monotonic())
+        assert activity._prev[1]['joint_states'] >= handled, 'the rate since went negative'
+    finally:
+        h.close()
