@@ -13,8 +13,8 @@ joint states at 100 Hz until it answers (start to first torque, timed from Popen
   ...), largest first.
 
 The node is started ``--runs`` times with ``INVDYN_LEAN=0`` (node/lean.py's savings off: the
-anchor) and as many times by default (the first of each with an empty model cache of the
-run's own, the others finding the model cached); each figure is printed per run. Speed and
+anchor) and as many times by default, alternating (the first of each with an empty model cache
+of the run's own, the others finding the model cached); each figure is printed per run. Speed and
 memory are not tests: nothing is asserted. Run it in a network namespace of its own.
 
     python bench/bench_memory.py [--runs 3] [--settle 3] [--top 12]
@@ -147,24 +147,28 @@ def main() -> int:
     import rclpy
     import yaml
     rclpy.init()
-    results = []
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'params.yaml'
         params.write_text(yaml.safe_dump({'/**/inverse_dynamics': {'ros__parameters': {
             'robot_description': (ROOT / 'urdf' / 'arm7.urdf').read_text(),
             'tip_link': 'tool0'}}}))
-        for lean in ('0', ''):   # INVDYN_LEAN=0 (node/lean.py off), then the default
-            env = dict(os.environ, INVDYN_LEAN=lean,
-                       INVDYN_MODEL_CACHE=str(Path(tmp) / f'models{lean}'))
-            results.append([run_once(params, args.settle, env) for _ in range(args.runs)])
+        results = [[], []]
+        for _ in range(args.runs):   # alternating: a slow phase of the machine hits both
+            for side, lean in enumerate(('0', '')):   # INVDYN_LEAN=0 (lean.py off), default
+                env = dict(os.environ, INVDYN_LEAN=lean,
+                           INVDYN_MODEL_CACHE=str(Path(tmp) / f'models{lean}'))
+                results[side].append(run_once(params, args.settle, env))
     rclpy.try_shutdown()
     print(f'bench_memory: invdyn_node, arm7, {args.runs} runs each (the first with an empty '
           f'model cache), {args.settle:g} s of 100 Hz joint states after the first torque')
     for label, runs in (('INVDYN_LEAN=0', results[0]), ('default', results[1])):
         _print(label, runs, args)
     rss = [sum(r['status']['VmRSS'] for r in runs) / len(runs) / 1024 for runs in results]
+    first = [sorted(r['first'] for r in runs)[len(runs) // 2] for runs in results]
     print(f'{"resident memory [MB]":28s}{rss[1]:10.1f} default / {rss[0]:.1f} INVDYN_LEAN=0 '
           f'= {rss[1] / rss[0]:.2f}   aim 200 MB')
+    print(f'{"start to first torque [s]":28s}{first[1]:10.2f} default / {first[0]:.2f} '
+          f'INVDYN_LEAN=0 = {first[1] / first[0]:.2f}   (medians)')
     return 0
 
 

@@ -3,12 +3,17 @@
 import importlib.util
 import json
 import os
+from pathlib import Path
+import signal
 import subprocess
 import sys
 import textwrap
 
+from invdyn_ros import RobotModel
 from invdyn_ros.node import lean
+import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 SMAPS = textwrap.dedent("""\
     7f00a0000000-7f00a0365000 r--p 00000000 fe:00 55 /x/llvmlite/binding/libllvmlite.so
@@ -104,3 +109,42 @@ def test_a_coverage_run_keeps_numba_coverage_support():
     """A coverage module imported before numba (a coverage run) is kept, so numba reports to it."""
     out = _child({'INVDYN_LEAN': ''}, prelude='import coverage\n')
     assert out['coverage'] is True
+
+
+def _mapped_rss(pid: int, needle: str) -> int:
+    """Return the Rss [kB] of the mappings of ``pid`` whose path contains ``needle``."""
+    total, inside = 0, False
+    for line in Path(f'/proc/{pid}/smaps').read_text().splitlines():
+        head = line.split(maxsplit=1)[0]
+        if '-' in head and not head.endswith(':'):
+            inside = needle in line
+        elif inside and line.startswith('Rss:'):
+            total += int(line.split()[1])
+    return total
+
+
+def test_the_executable_runs_lean_and_answers(ros_context, tmp_path):
+    """invdyn_node: no scipy.linalg mapped, LLVM's code out of RSS, torques as before."""
+    from test_node_process import ARM, CONFIG, NAMES, params_file, Peer, Q, start, stop
+    ns = f'/lean{os.getpid()}'
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM))
+    peer = Peer(ros_context, ns)
+    try:
+        first = peer.first_answer(proc)
+        scipy_linalg = _mapped_rss(proc.pid, '/scipy/linalg/')
+        llvm = _mapped_rss(proc.pid, 'libllvmlite')
+        peer.got.clear()
+        peer.answers.clear()
+        peer.pub.publish(JointState(name=NAMES, position=Q, velocity=[0.3] * 7))
+        assert peer.got.wait(5.0), 'no answer after the trim'
+        moving = peer.answers[0]
+    finally:
+        peer.close()
+        rc, out, err = stop(proc, signal.SIGINT)
+    assert rc == 0, err
+    assert scipy_linalg == 0
+    assert 0 <= llvm < 10_000, f'libllvmlite still has {llvm} kB resident'
+    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+    np.testing.assert_allclose(first.effort, model.gravity_torques(Q), atol=1e-12)
+    np.testing.assert_allclose(moving.effort, model.inverse_dynamics(Q, [0.3] * 7, [0.0] * 7),
+                               atol=1e-12)
