@@ -8,10 +8,17 @@ takes them until another joint state arrives: after a burst, the last states of 
 next one, however long that is (measured: 1024 of 1044 handled, the other 20 only once a
 1045th state came). The issue's contract is that every joint state is answered. The test is
 marked xfail (strict): the fix belongs to native_path.py, and the marker goes with it.
+
+Arrival order across topics: a joint state is answered on the DDS thread as it arrives, while a
+desired acceleration (or tip wrench, gravity, trajectory) that arrived before it still waits for
+the executor; the Python path on the EventsExecutor applies them in arrival order. The bundled
+bag replays (test/bag/test_bundled_bags.py, test_trajectory_bag.py) fail the same way.
 """
 import time
 
-from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT
+from invdyn_ros import RobotModel
+from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT, trajectory
+import numpy as np
 import pytest
 
 
@@ -75,5 +82,31 @@ def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
         assert h.transition(Transition.TRANSITION_DEACTIVATE)
         activity.status(name, h.node.config, time.monotonic())
         assert activity._prev[1]['joint_states'] >= handled, 'the rate since went negative'
+    finally:
+        h.close()
+
+
+@pytest.mark.xfail(strict=True, reason='review finding: the compiled path answers a joint state '
+                   'on the DDS thread before the executor applied an input that arrived first')
+def test_an_acceleration_sent_before_a_state_is_applied_to_it(ros_context, executor_kind):
+    """Inputs are applied in arrival order across topics (as the EventsExecutor runs them)."""
+    if executor_kind != 'events':
+        pytest.skip('the single-threaded executor takes its wait set in its own order')
+    h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0'))
+    try:
+        if h.node.native is None:
+            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
+        model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+        h.torques(NAMES, Q)                               # the context is on
+        wrong = []
+        for k in range(20):
+            acc = [0.5 + 0.1 * k] * len(NAMES)
+            h.pub_acc.publish(trajectory(NAMES, acc))    # first the acceleration ...
+            stamp = h.send_state(NAMES, Q)               # ... then the state it is for
+            h.wait(lambda: stamp in h.answers, f'the answer to {stamp}')
+            tau = np.array(h.answers[stamp].effort)
+            if not np.allclose(tau, model.inverse_dynamics(Q, [0.0] * 7, acc), atol=1e-9):
+                wrong.append(k)
+        assert wrong == [], f'answered without the acceleration sent before: {wrong}'
     finally:
         h.close()
