@@ -5,14 +5,15 @@ Review of the native joint-state path (node/native_path.py, node/native_kernel.p
 A full ring: once Python falls behind by ``native_path.RING`` taken messages, the compiled
 callback leaves the next ones in rcl's queue (``R_BLOCKED``). When Python has caught up, nothing
 takes them until another joint state arrives: after a burst, the last states of it wait for the
-next one, however long that is (measured: 1024 of 1044 handled, the other 20 only once a
-1045th state came). The issue's contract is that every joint state is answered. The test is
-marked xfail (strict): the fix belongs to native_path.py, and the marker goes with it.
+next one, however long that is (found in review: 1024 of 1044 handled, the other 20 only once
+a 1045th state came). The issue's contract is that every joint state is answered; the hot
+thread now re-runs the callback when it frees a slot of a full ring.
 
 Arrival order across topics: a joint state is answered on the DDS thread as it arrives, while a
-desired acceleration (or tip wrench, gravity, trajectory) that arrived before it still waits for
-the executor; the Python path on the EventsExecutor applies them in arrival order. The bundled
-bag replays (test/bag/test_bundled_bags.py, test_trajectory_bag.py) fail the same way.
+desired acceleration (or tip wrench, gravity, trajectory) that arrived before it waited for the
+executor, where the Python path on the EventsExecutor applies them in arrival order (the bag
+replays, test/bag/test_bundled_bags.py and test_trajectory_bag.py, were mispaired). The other
+inputs now go through the same ring as the joint states.
 """
 import time
 
@@ -28,8 +29,6 @@ def _handled(h: Harness) -> int:
     return h.node.activity.counts['joint_states'] + (native.counts()[0] if native else 0)
 
 
-@pytest.mark.xfail(strict=True, reason='review finding: states left in rcl while the ring was '
-                   'full wait for the next joint state (native_path._drain never takes them)')
 def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context):
     """A burst longer than the ring, Python held back meanwhile: every state is handled."""
     from invdyn_ros.node import native_path
@@ -58,8 +57,6 @@ def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context):
         h.close()
 
 
-@pytest.mark.xfail(strict=True, reason='review finding: _close_native drops the compiled '
-                   "path's counts from Activity, so the next rates go negative")
 def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
     """The joint_states count a diagnostics status reports never goes down at deactivate."""
     from lifecycle_msgs.msg import Transition
@@ -86,12 +83,8 @@ def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
         h.close()
 
 
-@pytest.mark.xfail(strict=True, reason='review finding: the compiled path answers a joint state '
-                   'on the DDS thread before the executor applied an input that arrived first')
-def test_an_acceleration_sent_before_a_state_is_applied_to_it(ros_context, executor_kind):
+def test_an_acceleration_sent_before_a_state_is_applied_to_it(ros_context):
     """Inputs are applied in arrival order across topics (as the EventsExecutor runs them)."""
-    if executor_kind != 'events':
-        pytest.skip('the single-threaded executor takes its wait set in its own order')
     h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0'))
     try:
         if h.node.native is None:
