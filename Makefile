@@ -48,6 +48,7 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/bench_core.py
 	$(PY) bench/bench_node.py
+	$(PY) bench/bench_memory.py
 	$(PY) bench/bench_check.py
 	$(PY) bench/bench_fleet.py
 	$(PY) bench/bench_identify.py

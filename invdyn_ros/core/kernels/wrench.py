@@ -55,6 +55,39 @@ def _sym_eig(A: FloatArray, U: FloatArray) -> None:
 
 
 @njit(cache=True)
+def _cholesky(A: FloatArray, shift: float, L: FloatArray) -> bool:
+    """Write into L the Cholesky factor of A − shift·I (A untouched); False if not > 0."""
+    m = A.shape[0]
+    for j in range(m):
+        d = A[j, j] - shift
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, m):
+            x = A[i, j]
+            for k in range(j):
+                x -= L[i, k] * L[j, k]
+            L[i, j] = x / L[j, j]
+    return True
+
+
+@njit(cache=True)
+def _cholesky_solve(L: FloatArray, x: FloatArray) -> None:
+    """Solve L Lᵀ y = x in place (L lower triangular from :func:`_cholesky`)."""
+    m = L.shape[0]
+    for i in range(m):
+        for k in range(i):
+            x[i] -= L[i, k] * x[k]
+        x[i] /= L[i, i]
+    for i in range(m - 1, -1, -1):
+        for k in range(i + 1, m):
+            x[i] -= L[k, i] * x[k]
+        x[i] /= L[i, i]
+
+
+@njit(cache=True)
 def _dls(J: FloatArray, tau: FloatArray, damping: float, region: float, F: FloatArray,
          A: FloatArray, U: FloatArray) -> None:
     """Write into F (6,) the damped least-squares wrench for J (6, n) and τ (n,)."""
@@ -66,6 +99,15 @@ def _dls(J: FloatArray, tau: FloatArray, damping: float, region: float, F: Float
                 acc += J[i, k] * J[j, k]
             A[i, j] = acc
             A[j, i] = acc
+    if _cholesky(A, region * region, U) and _cholesky(A, 0.0, U):
+        # Every σ_i² > ε²: no damping, F = (J Jᵀ)⁻¹ J τ — the sum below, without eigenvectors.
+        for i in range(6):
+            acc = 0.0
+            for k in range(n):
+                acc += J[i, k] * tau[k]
+            F[i] = acc
+        _cholesky_solve(U, F)
+        return
     _sym_eig(A, U)
     b = np.zeros(6)
     for i in range(6):
