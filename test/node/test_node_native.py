@@ -16,19 +16,10 @@ from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory, wrench_m
 import numpy as np
 import pytest
 import test_node_inputs as inputs
+from test_node_params import FILE   # the parameters file those tests load
 from tools.pin_oracle import assert_close, PinOracle, random_states
 
 TIP = 'tool0'
-FILE = """invdyn_model_parameters: 1
-robot: arm7
-joints:
-  joint2:
-    friction: {coulomb: 1.5, viscous: 0.3, offset: 0.2, velocity_scale: 0.05}
-    armature: 0.4
-  joint7:
-    friction: {coulomb: 0.25, viscous: 0.02}
-    armature: 0.05
-"""
 HELD = 2.0
 """acceleration_timeout and wrench_timeout [s] of the held-inputs harness."""
 
