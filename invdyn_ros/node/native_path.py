@@ -352,6 +352,10 @@ class NativeJointStates:
             self._thread.join(timeout=5.0)
         for sub in subs:
             sub.destroy_when_not_in_use()
+        if self._thread.is_alive():
+            # Still in a torque-path callback: its slot must outlive it (a leak, not a crash).
+            self._logger.warning('the hot thread did not stop within 5 s; its buffers are kept')
+            return
         os.close(self._efd)
         for slot in self._slots:
             self._rcl.release(slot)
