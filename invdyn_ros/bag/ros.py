@@ -95,12 +95,13 @@ def run_with_rclpy(prog: str, work: Callable[[StopFlag], Any]) -> Tuple[int, Any
     Answer (0, its result), or (2, None) after printing ``prog: reason`` for a BagError: the
     exit status and result of the player's and the recorder's main.
     """
+    stop = StopFlag()  # before importing rclpy: a signal during that second is not lost
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
-        return 0, work(StopFlag())
+        return 0, work(stop)
     except BagError as err:
         print(f'{prog}: {err}', file=sys.stderr)
         return 2, None

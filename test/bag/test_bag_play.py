@@ -117,9 +117,23 @@ def test_loop_until_signal(tmp_path, arm_bags):
     recorder = tool('record', '-o', rec, '/joint_states', '--duration', 60, '--idle-timeout', 2)
     player = tool('play', arm_bags['mcap'], '--loop', '--topics', '/joint_states', '--rate', 3,
                   '--wait-for-subscribers', 20)
-    time.sleep(6.0)  # a pass takes 0.5 s at rate 3: several passes, whatever the start-up time
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(player.stderr), daemon=True)
+    reader.start()
+    # The signal goes once three passes are done: sent during a slow start-up it would come
+    # before the player's handler (and a shell's background job inherits SIGINT ignored).
+    deadline = time.monotonic() + 60.0
+    while sum('done:' in line for line in lines) < 3 and time.monotonic() < deadline:
+        assert player.poll() is None, ''.join(lines)
+        time.sleep(0.1)
     player.send_signal(signal.SIGINT)
-    prc, _, perr = finish(player)
+    try:
+        prc = player.wait(60.0)
+    except subprocess.TimeoutExpired:
+        player.kill()
+        raise AssertionError('invdyn_play --loop did not stop on SIGINT:\n' + ''.join(lines))
+    reader.join(10.0)
+    perr = ''.join(lines)
     rrc, _, rerr = finish(recorder)
     assert prc == 0, perr
     assert rrc == 0, rerr

@@ -260,15 +260,25 @@ def test_console_script_with_managed_true(ros_context, tmp_path, where):
     change = peer.create_client(ChangeState, 'inverse_dynamics/change_state')
     get = peer.create_client(GetState, 'inverse_dynamics/get_state')
 
-    def call(client, request):
-        future = client.call_async(request)
-        executor.spin_until_future_complete(future, timeout_sec=BUILD_TIMEOUT)
+    def call(client, request, again: float = BUILD_TIMEOUT):
+        # A request answered before the server's reply writer matched this client's reader is
+        # answered into the void (a DDS race right after discovery): idempotent requests are
+        # asked again every `again` seconds.
+        deadline = time.monotonic() + BUILD_TIMEOUT
+        while True:
+            future = client.call_async(request)
+            executor.spin_until_future_complete(
+                future, timeout_sec=min(again, max(0.0, deadline - time.monotonic())))
+            if future.done() or time.monotonic() >= deadline:
+                break
+            client.remove_pending_request(future)
         assert future.done(), f'no answer from {client.srv_name}'
         return future.result()
 
     try:
         assert get.wait_for_service(timeout_sec=20.0), proc.poll()
-        assert call(get, GetState.Request()).current_state.label == 'unconfigured'
+        assert change.wait_for_service(timeout_sec=20.0), proc.poll()
+        assert call(get, GetState.Request(), again=2.0).current_state.label == 'unconfigured'
         for tid in (Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_ACTIVATE):
             assert call(change, ChangeState.Request(transition=Transition(id=tid))).success
         deadline = time.monotonic() + 20.0
