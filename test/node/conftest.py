@@ -96,3 +96,30 @@ def ros_context(executor_kind):
 def module_context(executor_kind):
     """Yield one rclpy Context shared by a module's harnesses (one pass per executor kind)."""
     yield from fresh_context()
+
+
+# The arm most node tests talk to, and what its answers are checked against; a module that needs
+# another one defines its own fixture of the same name.
+@pytest.fixture(scope='module')
+def arm(module_context):
+    """Yield a harness around a node for arm7 with tip tool0 and the default timeouts."""
+    from node_harness import ARM, Harness, overrides
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0'))
+    yield h
+    h.close()
+
+
+@pytest.fixture(scope='module')
+def model():
+    """Return the core model of arm7 with tip tool0."""
+    from invdyn_ros import RobotModel
+    from node_harness import ARM
+    return RobotModel.from_urdf_string(ARM, tip_link='tool0')
+
+
+@pytest.fixture(scope='module')
+def oracle(model):
+    """Return Pinocchio for arm7 in the model's joint order."""
+    from node_harness import ARM
+    from tools.pin_oracle import PinOracle
+    return PinOracle(ARM, model.joint_names)

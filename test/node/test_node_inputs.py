@@ -18,20 +18,6 @@ from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory
 
 
-@pytest.fixture(scope='module')
-def arm(module_context):
-    """Yield a harness around a node for arm7 with tip tool0."""
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0'))
-    yield h
-    h.close()
-
-
-@pytest.fixture(scope='module')
-def model():
-    """Return the core model of arm7."""
-    return RobotModel.from_urdf_string(ARM, tip_link='tool0')
-
-
 def raw_state(h: Harness, names, position, velocity=()):
     """Return a callable publishing a JointState as given, answering its stamp."""
     return lambda: h.send_state(names, position, velocity)

@@ -93,12 +93,6 @@ class Managed(Harness):
         assert stamp not in self.answers, 'a state was answered while not active'
 
 
-@pytest.fixture
-def model():
-    """Return the core model of arm7 with tip tool0."""
-    return RobotModel.from_urdf_string(ARM, tip_link='tool0')
-
-
 def start(ros_context, **values) -> Managed:
     """Return a managed harness with ``values`` as parameters (robot_description, ...)."""
     return Managed(ros_context, [Parameter(k.replace('__', '.'), value=v)

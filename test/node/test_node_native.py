@@ -17,31 +17,11 @@ import numpy as np
 import pytest
 import test_node_inputs as inputs
 from test_node_params import FILE   # the parameters file those tests load
-from tools.pin_oracle import assert_close, PinOracle, random_states
+from tools.pin_oracle import assert_close, random_states
 
 TIP = 'tool0'
 HELD = 2.0
 """acceleration_timeout and wrench_timeout [s] of the held-inputs harness."""
-
-
-@pytest.fixture(scope='module')
-def model():
-    """Return the core model of arm7 with tip tool0."""
-    return RobotModel.from_urdf_string(ARM, tip_link=TIP)
-
-
-@pytest.fixture(scope='module')
-def oracle(model):
-    """Return Pinocchio for arm7 in the model's joint order."""
-    return PinOracle(ARM, model.joint_names)
-
-
-@pytest.fixture(scope='module')
-def arm(module_context):
-    """Yield a harness around a node for arm7 with tip tool0."""
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP))
-    yield h
-    h.close()
 
 
 def test_the_pass_runs_its_hot_path(arm, hot_path):

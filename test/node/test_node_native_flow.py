@@ -15,7 +15,6 @@ from lifecycle_msgs.msg import Transition
 from native_support import compiled, first_then_compiled, settle
 from node_harness import ARM, Harness, NAMES, overrides, Q
 import numpy as np
-import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from test_node_lifecycle import Managed
@@ -24,14 +23,6 @@ from test_node_torques import _statuses
 
 V = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.6]
 NAN_Q = Q[:3] + [float('nan')] + Q[4:]
-
-
-@pytest.fixture(scope='module')
-def arm(module_context):
-    """Yield a harness around a node for arm7 with tip tool0."""
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0'))
-    yield h
-    h.close()
 
 
 def core(xml: str) -> np.ndarray:

@@ -12,7 +12,6 @@ import re
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
-from invdyn_ros import RobotModel
 from invdyn_ros.live.observer import CollisionMonitor, external_wrench, MomentumObserver
 from node_harness import ARM, Harness, NAMES, Q
 import numpy as np
@@ -30,12 +29,6 @@ STEP = np.array([0.0, 3.0, 0.0, -2.0, 0.0, 0.0, 1.0])
 THRESHOLD = [0.0, 2.0, 0.0, 1.5, 0.0, 0.0, 0.0]   # joint7's 1 N m step has none: never flagged
 CONTACT = np.array([0.5, -0.3, 0.2, 10.0, -5.0, 8.0])   # (m [N m], f [N]) on the tip
 OBSERVER = 'external torque observer'
-
-
-@pytest.fixture(scope='module')
-def model():
-    """Return the core model of arm7 with tip tool0 (the simulated robot)."""
-    return RobotModel.from_urdf_string(ARM, tip_link=TIP)
 
 
 @pytest.fixture(scope='module')

@@ -3,7 +3,6 @@
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from invdyn_ros import RobotModel
 from node_harness import ARM, Harness, overrides, Q, trajectory, wrench_msg
 import numpy as np
 import pinocchio as pin
@@ -12,26 +11,6 @@ from tools.pin_oracle import assert_close, PinOracle, random_states
 
 TIP = 'tool0'
 EXTRA = ('gripper_finger_joint', 'wheel_left_joint')
-
-
-@pytest.fixture(scope='module')
-def arm(module_context):
-    """Yield a harness around a node for arm7 with tip tool0 and the default timeouts."""
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP))
-    yield h
-    h.close()
-
-
-@pytest.fixture(scope='module')
-def model():
-    """Return the core model the node should agree with."""
-    return RobotModel.from_urdf_string(ARM, tip_link=TIP)
-
-
-@pytest.fixture(scope='module')
-def oracle(model):
-    """Return Pinocchio for arm7 in the model's joint order."""
-    return PinOracle(ARM, model.joint_names)
 
 
 def shuffled(rng, model, q, v):
