@@ -235,6 +235,29 @@ def drive(target: Target, msgs: List[bytearray], seconds: float, rate: float,
     return n
 
 
+def machine_busy(window: float = 0.5) -> float:
+    """Return the share of all CPUs busy over the next ``window`` seconds (from /proc/stat)."""
+    def sample():
+        ticks = [int(x) for x in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:]]
+        return sum(ticks), ticks[3] + ticks[4]   # idle + iowait
+    total0, idle0 = sample()
+    time.sleep(window)
+    total1, idle1 = sample()
+    return 1.0 - (idle1 - idle0) / max(1, total1 - total0)
+
+
+def wait_quiet(timeout: float = 15.0, busy: float = 0.25) -> None:
+    """
+    Wait (up to ``timeout`` [s]) until the machine is mostly idle.
+
+    A node just started still trims its pages and starts its spare builder child: a second
+    node started meanwhile would be timed against that work, not its own start.
+    """
+    deadline = time.monotonic() + timeout
+    while machine_busy() > busy and time.monotonic() < deadline:
+        pass
+
+
 def settle() -> None:
     """Let the last answers of a phase arrive."""
     time.sleep(0.3)
@@ -473,6 +496,7 @@ def main(argv=None) -> int:
         figures = {'load_before': load_before, 'args': args}
         try:
             wait_first_answer(ours, msgs, 60.0)
+            wait_quiet()
             warm = Target('warm', driver, f'/{tag}_warm', node_cmd(f'/{tag}_warm'))
             wait_first_answer(warm, msgs, 60.0)
             warm.stop()

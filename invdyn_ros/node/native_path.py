@@ -15,14 +15,14 @@ with the same keys, counters and warnings as before. After each input Python han
 :meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
 off), so a message sees one configuration whole.
 
-``INVDYN_HOT_PATH=python`` (or an rcl without message callbacks, or no numba) keeps the plain
-rclpy subscription; the node logs which path runs.
+``INVDYN_HOT_PATH=python`` (or an rcl without message callbacks, no numba, or a callback not
+built yet: :mod:`native_build`) keeps the plain rclpy subscription; the node logs which path
+runs and why.
 """
 from __future__ import annotations
 
 import ctypes
 import os
-from pathlib import Path
 import struct
 import threading
 from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple
@@ -30,7 +30,7 @@ from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tu
 from invdyn_ros.live import observer as obs_mod
 from invdyn_ros.live.layouts import joint_state_entry, Refusal
 from invdyn_ros.live.torque_path import TorquePath
-from invdyn_ros.node import native_context, rcl_ffi
+from invdyn_ros.node import native_build, native_context, rcl_ffi
 import numpy as np
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,22 +48,16 @@ _STAMP = struct.Struct('<iI')
 
 
 def choose() -> str:
-    """Return the hot path asked for by $INVDYN_HOT_PATH (default native); ValueError if bad."""
+    """
+    Return the hot path asked for by $INVDYN_HOT_PATH (default native).
+
+    ValueError if it, or $INVDYN_NATIVE_BUILD (:mod:`native_build`), has a bad value.
+    """
     kind = os.environ.get(ENV, '') or 'native'
     if kind not in KINDS:
         raise ValueError(f'{ENV}={kind!r}: expected {" or ".join(KINDS)}')
+    native_build.choose()
     return kind
-
-
-def _kernel():
-    """Import the compiled callback, its cache checked against the kernels it compiles in."""
-    from invdyn_ros.core.kernels import jit, jitcache
-    if not jit.JIT:
-        raise rcl_ffi.Unavailable('numba is missing or disabled (NUMBA_DISABLE_JIT)')
-    jitcache.invalidate_stale_cache(Path(__file__).resolve().parent, modules=('native_kernel',),
-                                    depends=sorted(jitcache.KERNELS_DIR.glob('*.py')))
-    from invdyn_ros.node import native_kernel
-    return native_kernel
 
 
 def _address(array: np.ndarray) -> int:
@@ -85,7 +79,7 @@ class NativeJointStates:
     def __init__(self, node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
                  inputs: Sequence[Input] = ()) -> None:
         self._rcl = rcl = rcl_ffi.bind()
-        self._k = k = _kernel()
+        self._k = k = native_build.kernel(native_build.choose())
         self._node, self._path, self.hot_lock = node, path, hot_lock
         self._logger = node.get_logger()
         self._table = T = np.zeros(k.TABLE_SIZE, np.uint64)

@@ -8,19 +8,16 @@ was made (regression) and with Pinocchio's /reference_torques (correctness).
 import json
 from pathlib import Path
 import signal
-import subprocess
-import sys
 
 from invdyn_ros.bag.align import match_equal
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.compare import compare, efforts, EffortSeries
 from invdyn_ros.bag.explain import judge
 from invdyn_ros.cli.check import main as check_main
+from live_replay import replay_through_node
 import numpy as np
 from optional import NO_RCLPY
 import pytest
-from tools.demo import first_joint_state, Probe
-from tools.procs import finish, ros_env
 
 BAGS_DIR = Path(__file__).resolve().parents[2] / 'bags'
 # The multi-point trajectory bag is judged by stamp in test_trajectory_bag.py: the checks here
@@ -72,22 +69,6 @@ def _tip_link(bag: Path) -> str:
         return reader.deserialize(raw, '/tip_wrench').header.frame_id
 
 
-def _start(args) -> subprocess.Popen:
-    return subprocess.Popen(args, env=ros_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def _end(proc: subprocess.Popen, timeout: float = 60.0, interrupt: bool = False) -> tuple:
-    """Return (status, output) of a child started by _start (stderr merged into stdout)."""
-    return finish(proc, timeout, interrupt)[:2]
-
-
-def _play(bag: Path, *topics: str) -> None:
-    rc, out = _end(_start([sys.executable, '-m', 'invdyn_ros.cli.play', str(bag), '--topics',
-                           *topics, '--wait-for-subscribers', '30', '--quiet']), 120)
-    assert rc == 0, out
-
-
 @pytest.mark.parametrize('bag', BAGS, ids=[p.name for p in BAGS])
 def test_bag_answers_are_right_or_mispaired(bag):
     """The recorded node answers are the dynamics of the bag's inputs (see explain.py)."""
@@ -110,25 +91,9 @@ def test_replay_into_live_node(bag, tmp_path):
     with BagReader(bag) as reader:
         inputs = [t for t in INPUTS[1:] if t in reader.topics]
     tip = _tip_link(bag)
-    node = _start([sys.executable, '-m', 'invdyn_ros.node.node']
-                  + (['--ros-args', '-p', f'tip_link:={tip}'] if tip else []))
     rec = tmp_path / 'answers'
-    recorder = None
-    try:
-        _play(bag, '/robot_description')
-        with Probe() as probe:
-            assert probe.wait_for_answer(first_joint_state(bag), 60.0), 'node never answered'
-            recorder = _start([sys.executable, '-m', 'invdyn_ros.cli.record', '-o', str(rec),
-                               '/feedforward_torques', '--idle-timeout', '3', '--duration',
-                               '120'])
-            assert probe.wait_for_subscribers({'/feedforward_torques': 1}, 30.0)
-        _play(bag, *inputs)
-        rc, out = _end(recorder, 60)
-        assert rc == 0, out
-    finally:
-        if recorder is not None:
-            _end(recorder, 10, interrupt=True)
-        node_rc, node_out = _end(node, 20, interrupt=True)
+    node_rc, node_out = replay_through_node(
+        bag, ['--ros-args', '-p', f'tip_link:={tip}'] if tip else [], inputs, rec)
     verdict = judge(bag, answers_bag=rec)
     print(f'{bag.name} replayed: {verdict.line()}')
     assert not verdict.wrong.size, verdict.line()

@@ -8,13 +8,11 @@ state's stamp, so no answer may be another stamp's.
 """
 from pathlib import Path
 import signal
-import sys
 
 from invdyn_ros.bag.bagio import BagReader
+from live_replay import replay_through_node
 from optional import NO_RCLPY
 import pytest
-from tools.demo import first_joint_state, Probe
-from tools.procs import finish, ros_env
 from tools.trajectory_bag import NAME, NODE_ARGS, stamp_verdict
 
 BAG = Path(__file__).resolve().parents[2] / 'bags' / NAME
@@ -39,34 +37,9 @@ def test_replay_into_live_node_has_no_mispaired_answer(tmp_path):
     """invdyn_play -> invdyn_node (feedforward_state desired) -> invdyn_record, judged by stamp."""
     pytest.importorskip('rclpy', reason=NO_RCLPY)
 
-    def start(args):
-        import subprocess
-        return subprocess.Popen(args, env=ros_env(), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
-
-    def play(*topics):
-        rc, out = finish(start([sys.executable, '-m', 'invdyn_ros.cli.play', str(BAG),
-                                '--topics', *topics, '--wait-for-subscribers', '30',
-                                '--quiet']), 120)[:2]
-        assert rc == 0, out
-    node = start([sys.executable, '-m', 'invdyn_ros.node.node'] + NODE_ARGS)
     rec = tmp_path / 'answers'
-    recorder = None
-    try:
-        play('/robot_description')
-        with Probe() as probe:
-            assert probe.wait_for_answer(first_joint_state(BAG), 60.0), 'node never answered'
-            recorder = start([sys.executable, '-m', 'invdyn_ros.cli.record', '-o', str(rec),
-                              '/feedforward_torques', '--idle-timeout', '3', '--duration',
-                              '120'])
-            assert probe.wait_for_subscribers({'/feedforward_torques': 1}, 30.0)
-        play('/desired_accelerations', '/joint_states')
-        rc, out = finish(recorder, 60)[:2]
-        assert rc == 0, out
-    finally:
-        if recorder is not None:
-            finish(recorder, 10, interrupt=True)
-        node_rc, node_out = finish(node, 20, interrupt=True)[:2]
+    inputs = ['/desired_accelerations', '/joint_states']
+    node_rc, node_out = replay_through_node(BAG, NODE_ARGS, inputs, rec)
     verdict = stamp_verdict(BAG, answers_bag=rec)
     print(f'{NAME} replayed: {verdict.line()}')
     assert verdict.mispaired == 0, verdict.line()

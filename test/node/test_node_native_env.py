@@ -4,11 +4,15 @@ invdyn_node as a process: the environment that keeps the Python hot path, over r
 
 ``INVDYN_HOT_PATH=python`` asks for it; ``NUMBA_DISABLE_JIT=1`` leaves no compiled callback to
 run. Either way the node says 'hot path: python' and answers; a bad INVDYN_HOT_PATH stops it.
+A callback not built yet (an empty numba cache) is built by a child while the node answers on
+the Python path; the next start runs it.
 """
 import os
 import subprocess
+import time
 
 from invdyn_ros import RobotModel
+from invdyn_ros.node import native_build
 from node_harness import ARM, NAMES, Q
 import numpy as np
 import pytest
@@ -52,3 +56,42 @@ def test_bad_hot_path_value_stops_the_node(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert run.returncode != 0
     assert "INVDYN_HOT_PATH='compiled'" in run.stderr + run.stdout, run.stderr
+
+
+def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
+    """Start the node with ``env``; return (its first answer, its log) after a clean stop."""
+    proc = start(ns, tmp_path, **env)
+    peer = Peer(ros_context, ns)
+    try:
+        answer = peer.first_answer(proc)
+    finally:
+        peer.close()
+        rc, out, err = stop(proc, 2)
+    assert rc == 0, err
+    return answer, err + out
+
+
+def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, native_only):
+    """An empty numba cache: torques at once on the Python path, a child builds the callback."""
+    cache = tmp_path / 'numba'
+    ns = f'/native_build{os.getpid()}'
+    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+    answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
+    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
+    assert 'hot path: python (the compiled callback is not built yet' in log, log
+    marker = cache / native_build.marker().name
+    deadline = time.monotonic() + 300.0
+    while not marker.exists() and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert marker.exists(), 'the child never finished building the callback'
+    answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
+    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
+    assert 'hot path: native' in log and 'hot path: python' not in log, log
+
+
+def test_bad_build_mode_stops_the_node():
+    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
+                          'robot_description:=x'], env=ros_env(INVDYN_NATIVE_BUILD='later'),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert "INVDYN_NATIVE_BUILD='later'" in run.stderr + run.stdout, run.stderr

@@ -1,0 +1,149 @@
+# Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
+"""
+Whether the compiled joint-state callback is built, and building it without holding a start.
+
+numba compiles :mod:`invdyn_ros.node.native_kernel` when it is imported and caches the machine
+code; with the cache filled the import takes a fraction of a second, without it about 30 s on
+2 cores (the callback and every kernel it compiles in). A node must not wait that long for its
+first torque after an install, so (``INVDYN_NATIVE_BUILD=background``, the default) a node that
+finds no built callback answers on the Python hot path and starts one child process, at nice
++10, that builds it; the next start finds it and runs the native path.
+``INVDYN_NATIVE_BUILD=wait`` builds in the node's own process instead (the first torque waits).
+
+"Built" is a marker this module writes beside numba's cache once the import has succeeded in
+some process. Its content is a digest of what the machine code depends on: the callback's and
+the core kernels' sources (and the callback file's time stamp, which numba's own index keys on),
+numba's and Python's versions. Where the cache directory is not writable the marker cannot be
+kept either, and the build always happens in the process (numba then caches elsewhere itself).
+"""
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import os
+from pathlib import Path
+import subprocess
+import sys
+from types import ModuleType
+from typing import List, Optional
+
+from invdyn_ros.node.rcl_ffi import Unavailable
+
+ENV = 'INVDYN_NATIVE_BUILD'
+KINDS = ('background', 'wait')
+KERNEL = Path(__file__).resolve().parent / 'native_kernel.py'
+
+
+def choose() -> str:
+    """Return the build mode asked by $INVDYN_NATIVE_BUILD (default background); ValueError."""
+    kind = os.environ.get(ENV, '') or 'background'
+    if kind not in KINDS:
+        raise ValueError(f'{ENV}={kind!r}: expected {" or ".join(KINDS)}')
+    return kind
+
+
+def _cache_dir() -> Path:
+    """Return where numba caches the callback: $NUMBA_CACHE_DIR, else the module's __pycache__."""
+    custom = os.environ.get('NUMBA_CACHE_DIR')
+    return Path(custom) if custom else KERNEL.parent / '__pycache__'
+
+
+def marker() -> Path:
+    """Return the marker file of the built callback (one per source location of it)."""
+    where = hashlib.sha256(str(KERNEL).encode()).hexdigest()[:12]
+    return _cache_dir() / f'native_kernel.{where}.built'
+
+
+def digest() -> str:
+    """Return the digest the marker must hold for the cache to match these sources."""
+    import numba
+    from invdyn_ros.core.kernels.jitcache import KERNELS_DIR
+    h = hashlib.sha256(f'{numba.__version__}\0{sys.version}\0'.encode())
+    stat = KERNEL.stat()
+    h.update(f'{stat.st_mtime_ns}\0{stat.st_size}\0'.encode())
+    for path in [KERNEL, *sorted(KERNELS_DIR.glob('*.py'))]:
+        h.update(path.name.encode() + b'\0' + path.read_bytes())
+    return h.hexdigest()
+
+
+def built() -> Optional[bool]:
+    """Return True if the marker matches, False if not, None where it cannot be kept."""
+    path = marker()
+    try:
+        if path.read_text() == digest():
+            return True
+    except OSError:
+        pass
+    directory = path.parent
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return False if os.access(directory, os.W_OK) else None
+
+
+def mark_built() -> None:
+    """Write the marker (after the callback was imported in this process); quiet if it cannot."""
+    path = marker()
+    try:
+        tmp = path.with_suffix(f'.{os.getpid()}.tmp')
+        tmp.write_text(digest())
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def import_kernel() -> ModuleType:
+    """Import the compiled callback (compiling it if its cache is cold), its cache checked."""
+    from invdyn_ros.core.kernels import jit, jitcache
+    if not jit.JIT:
+        raise Unavailable('numba is missing or disabled (NUMBA_DISABLE_JIT)')
+    jitcache.invalidate_stale_cache(KERNEL.parent, modules=(KERNEL.stem,),
+                                    depends=sorted(jitcache.KERNELS_DIR.glob('*.py')))
+    from invdyn_ros.node import native_kernel
+    mark_built()
+    return native_kernel
+
+
+def kernel(mode: str) -> ModuleType:
+    """
+    Return the compiled callback's module for a node starting in build ``mode``.
+
+    Unavailable (the node runs the Python path, saying why) if numba cannot run it, or in
+    ``background`` mode while it is not built yet: then the child that builds it is started.
+    """
+    from invdyn_ros.core.kernels import jit
+    if not jit.JIT:
+        raise Unavailable('numba is missing or disabled (NUMBA_DISABLE_JIT)')
+    if mode == 'background' and built() is False:
+        start_background_build()
+        raise Unavailable('the compiled callback is not built yet; a child process at nice '
+                          '+10 builds it now (once after an install or an upgrade, about 30 s '
+                          f'on 2 cores) and the next start runs it; {ENV}=wait builds it at '
+                          'start instead')
+    return import_kernel()
+
+
+def start_background_build() -> None:
+    """Start the child that builds the callback (it returns at once if another one is at it)."""
+    subprocess.Popen([sys.executable, '-m', 'invdyn_ros.node.native_build'],
+                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                     stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Build the callback (the child's entry point): import it under a lock, mark it built."""
+    os.nice(10)
+    lock_path = marker().with_suffix('.lock')
+    with open(lock_path, 'w') as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return 0   # another child is building it
+        if not built():
+            import_kernel()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
