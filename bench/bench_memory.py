@@ -144,6 +144,9 @@ def main() -> int:
     args = ap.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', '62')
+    # Built before any node starts (once after an install): a node that finds it unbuilt runs
+    # the Python path while a child builds it (invdyn_ros/node/native_build.py).
+    subprocess.run([sys.executable, '-m', 'invdyn_ros.node.native_build'], check=True)
     import rclpy
     import yaml
     rclpy.init()

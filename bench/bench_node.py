@@ -462,6 +462,9 @@ def main(argv=None) -> int:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     # Never the user's domain 0 when run by hand (make bench sets its own); children inherit it.
     os.environ.setdefault('ROS_DOMAIN_ID', '62')
+    # Built before any node starts (once after an install): a node that finds it unbuilt runs
+    # the Python path while a child builds it (invdyn_ros/node/native_build.py).
+    subprocess.run([sys.executable, '-m', 'invdyn_ros.node.native_build'], check=True)
     from replay_bag import replay
     tag = f'bench{os.getpid()}'
     with tempfile.TemporaryDirectory() as tmp:

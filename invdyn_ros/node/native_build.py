@@ -126,22 +126,35 @@ def kernel(mode: str) -> ModuleType:
 
 def start_background_build() -> None:
     """Start the child that builds the callback (it returns at once if another one is at it)."""
-    subprocess.Popen([sys.executable, '-m', 'invdyn_ros.node.native_build'],
+    subprocess.Popen([sys.executable, '-m', 'invdyn_ros.node.native_build', '--background'],
                      stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                      stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    """Build the callback (the child's entry point): import it under a lock, mark it built."""
-    os.nice(10)
-    lock_path = marker().with_suffix('.lock')
-    with open(lock_path, 'w') as lock:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            return 0   # another child is building it
-        if not built():
-            import_kernel()
+    """
+    Build the callback under a lock and mark it built: ``python -m invdyn_ros.node.native_build``.
+
+    The node's child (``--background``) runs at nice +10 and leaves at once if another process
+    holds the lock; by hand (or from the benchmarks) it waits for that one and returns when the
+    callback is built. Exit 0, or 1 (said on stderr) where it cannot be built.
+    """
+    args = sys.argv[1:] if argv is None else argv
+    background = '--background' in args
+    if background:
+        os.nice(10)
+    try:
+        built()   # makes the cache directory
+        with open(marker().with_suffix('.lock'), 'w') as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if background else 0))
+            except BlockingIOError:
+                return 0   # another process is building it
+            if not built():
+                import_kernel()
+    except (OSError, Unavailable) as err:
+        print(f'native_build: the compiled callback cannot be built: {err}', file=sys.stderr)
+        return 1
     return 0
 
 

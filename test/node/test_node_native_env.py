@@ -7,8 +7,10 @@ run. Either way the node says 'hot path: python' and answers; a bad INVDYN_HOT_P
 A callback not built yet (an empty numba cache) is built by a child while the node answers on
 the Python path; the next start runs it.
 """
+import fcntl
 import os
 import subprocess
+import sys
 import time
 
 from invdyn_ros import RobotModel
@@ -95,3 +97,16 @@ def test_bad_build_mode_stops_the_node():
                          capture_output=True, text=True, timeout=60)
     assert run.returncode != 0
     assert "INVDYN_NATIVE_BUILD='later'" in run.stderr + run.stdout, run.stderr
+
+
+def test_a_second_background_build_leaves_it_to_the_first(tmp_path):
+    """Two nodes starting unbuilt start one build: the second child finds the lock and leaves."""
+    env = ros_env(NUMBA_CACHE_DIR=str(tmp_path))
+    lock_path = tmp_path / native_build.marker().with_suffix('.lock').name
+    with open(lock_path, 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        run = subprocess.run([sys.executable, '-m', 'invdyn_ros.node.native_build',
+                              '--background'], env=env, capture_output=True, text=True,
+                             timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert not (tmp_path / native_build.marker().name).exists()
