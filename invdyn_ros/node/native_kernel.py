@@ -196,8 +196,7 @@ def _answer(T, slot, now) -> bool:
                carray(_f64(T[X_VD]), (nb, 6)), carray(_f64(T[X_F]), (nb, 6)),
                carray(_f64(T[X_PS]), (6,)))
     if T[X_JT] != _ZERO:
-        # Its answer is not used: compiled with fastmath, its finiteness test can fold to True
-        # (numba 0.68: add_one answers True for an inf τ), so τ is checked below either way.
+        # Its answer is not needed: the loop below checks all of τ, the RNEA's part included.
         add_one(carray(_f64(T[X_JT]), (n, _n(T[X_JTW]))), a, v, tau)
     for k in range(n):
         if not np.isfinite(tau[k]):
