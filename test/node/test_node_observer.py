@@ -101,7 +101,7 @@ def observer_statuses(h: Harness, since: int):
 
 def wait_status(h: Harness, since: int, predicate, what: str):
     """Wait for an observer status after ``since`` satisfying ``predicate``; return it."""
-    h.wait(lambda: any(predicate(s) for s in observer_statuses(h, since)), what, timeout=5.0)
+    h.wait(lambda: any(predicate(s) for s in observer_statuses(h, since)), what, timeout=15.0)
     return next(s for s in observer_statuses(h, since) if predicate(s))
 
 

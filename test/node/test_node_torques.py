@@ -53,6 +53,20 @@ def test_empty_velocity_is_zero_velocity(arm, model, oracle):
     assert_close(tau, oracle.gravity_torques(q), 1e-9, 'gravity vs pinocchio')
 
 
+@pytest.fixture(scope='module')
+def held(module_context):
+    """
+    Yield a harness whose accelerations and wrench are held for a minute.
+
+    With the default 0.1 s a loaded machine can let one expire between its acceptance and the
+    state it is meant for; these tests are about the torques, not about timeouts.
+    """
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP,
+                                          acceleration_timeout=60.0, wrench_timeout=60.0))
+    yield h
+    h.close()
+
+
 def send_and_count(h: Harness, topic: str, publisher, msg) -> None:
     """Publish ``msg`` and wait until the node has accepted it."""
     before = h.node.activity.counts[topic]
@@ -60,35 +74,35 @@ def send_and_count(h: Harness, topic: str, publisher, msg) -> None:
     h.wait(lambda: h.node.activity.counts[topic] > before, f'the node accepting a {topic} message')
 
 
-def test_accelerations_other_order_partial(arm, model, oracle):
+def test_accelerations_other_order_partial(held, model, oracle):
     rng = np.random.default_rng(5)
     q, v, a = random_states(rng, ARM, model.joint_names)
     names = list(model.joint_names)
     # Named in reverse, joint3 left out (so 0), one joint the model does not have (ignored).
     given = [j for j in reversed(names) if j != 'joint3'] + ['gripper_finger_joint']
     acc = [a[names.index(j)] if j in names else 99.0 for j in given]
-    send_and_count(arm, 'desired_accelerations', arm.pub_acc, trajectory(given, acc))
+    send_and_count(held, 'desired_accelerations', held.pub_acc, trajectory(given, acc))
     a_expected = a.copy()
     a_expected[names.index('joint3')] = 0.0
     names_s, qs, vs = shuffled(rng, model, q, v)
-    tau = arm.torques(names_s, qs, vs)
+    tau = held.torques(names_s, qs, vs)
     np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, a_expected), rtol=0, atol=1e-11)
     assert_close(tau, oracle.inverse_dynamics(q, v, a_expected), 1e-9, 'with accelerations')
     # M θ̈ + c + g, the contract's form, from the core's separate terms.
     parts = (model.mass_matrix(q) @ a_expected + model.coriolis_torques(q, v)
              + model.gravity_torques(q))
     np.testing.assert_allclose(tau, parts, rtol=1e-9, atol=1e-9)
-    send_and_count(arm, 'desired_accelerations', arm.pub_acc,
+    send_and_count(held, 'desired_accelerations', held.pub_acc,
                    trajectory(names, np.zeros(model.nq)))
 
 
 @pytest.mark.parametrize('frame', ['', TIP, 'link4', 'link0'])
-def test_tip_wrench_in_frames(arm, model, oracle, frame):
+def test_tip_wrench_in_frames(held, model, oracle, frame):
     rng = np.random.default_rng(6)
     q, v, _a = random_states(rng, ARM, model.joint_names)
     w = rng.normal(0.0, 5.0, 6)
-    send_and_count(arm, 'tip_wrench', arm.pub_wrench, wrench_msg(w, frame))
-    tau = arm.torques(model.joint_names, q, v)
+    send_and_count(held, 'tip_wrench', held.pub_wrench, wrench_msg(w, frame))
+    tau = held.torques(model.joint_names, q, v)
     zero = np.zeros(model.nq)
     w_tip = w if frame in ('', TIP) else model.wrench_to_tip(q, w, frame)
     np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, zero, w_tip), rtol=0,
@@ -98,7 +112,7 @@ def test_tip_wrench_in_frames(arm, model, oracle, frame):
     assert_close(tau, ref, 1e-9, f'wrench in {frame or "(empty)"} vs pinocchio')
     # The wrench is what the robot exerts: it must differ from plain gravity + Coriolis.
     assert not np.allclose(tau, model.inverse_dynamics(q, v, zero), atol=1e-6)
-    send_and_count(arm, 'tip_wrench', arm.pub_wrench, wrench_msg(np.zeros(6)))
+    send_and_count(held, 'tip_wrench', held.pub_wrench, wrench_msg(np.zeros(6)))
 
 
 def test_stale_inputs_count_as_absent(module_context, model):
