@@ -190,7 +190,9 @@ def test_wrench_whose_re_expression_overflows(module_context, capfd):
     names = list(model.joint_names)
     q = [0.2, -0.3, 0.4, 0.5, 0.01, 0.3, 0.6]
     w = [0.0, 0.0, 0.0, MAX_WRENCH, -MAX_WRENCH, MAX_WRENCH]  # at the bound, not beyond
-    h = Harness(module_context, overrides(robot_description=hand, tip_link='thumb_tip'))
+    # The wrench held for a minute: the default 0.1 s can expire on a loaded machine.
+    h = Harness(module_context, overrides(robot_description=hand, tip_link='thumb_tip',
+                                          wrench_timeout=60.0))
     try:
         accepted = h.node.activity.counts['tip_wrench']
         h.pub_wrench.publish(wrench_msg(w, 'palm'))
@@ -210,20 +212,21 @@ def test_wrench_whose_re_expression_overflows(module_context, capfd):
     assert 're-expressed at the tip is not finite' in capfd.readouterr().err
 
 
-def test_nan_acceleration_of_a_non_model_joint_is_ignored(arm, model):
+def test_nan_acceleration_of_a_non_model_joint_is_ignored(module_context, model):
     names = NAMES + ['gripper']
     acc = [0.0] * 6 + [2.0, float('nan')]
-    before = arm.node.activity.counts['desired_accelerations']
-    arm.pub_acc.publish(trajectory(names, acc))
-    arm.wait(lambda: arm.node.activity.counts['desired_accelerations'] > before,
-             'the trajectory accepted')
+    # The accelerations held for a minute: the default 0.1 s can expire on a loaded machine.
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0',
+                                          acceleration_timeout=60.0))
     try:
+        before = h.node.activity.counts['desired_accelerations']
+        h.pub_acc.publish(trajectory(names, acc))
+        h.wait(lambda: h.node.activity.counts['desired_accelerations'] > before,
+               'the trajectory accepted')
         expected = model.inverse_dynamics(Q, np.zeros(7), acc[:7])
-        np.testing.assert_allclose(arm.torques(NAMES, Q), expected, atol=1e-10)
+        np.testing.assert_allclose(h.torques(NAMES, Q), expected, atol=1e-10)
     finally:
-        arm.pub_acc.publish(trajectory(NAMES, [0.0] * 7))
-        arm.wait(lambda: arm.node.activity.counts['desired_accelerations'] > before + 1,
-                 'the zero trajectory accepted')
+        h.close()
 
 
 def test_incompatible_publisher_is_reported(module_context, capfd):
