@@ -31,35 +31,6 @@ def start(namespace: str, tmp_path, **env: str) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize('env', [{'INVDYN_HOT_PATH': 'python'}, {'NUMBA_DISABLE_JIT': '1'}],
-                         ids=['INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
-def test_python_hot_path_from_the_environment(ros_context, tmp_path, native_only, env):
-    ns = f'/native_env{os.getpid()}_{sorted(env)[0].lower()}'
-    proc = start(ns, tmp_path, **env)
-    peer = Peer(ros_context, ns)
-    try:
-        answer = peer.first_answer(proc)
-    finally:
-        peer.close()
-        rc, out, err = stop(proc, 2)
-    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
-    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
-    assert list(answer.name) == NAMES
-    assert rc == 0, err
-    log = err + out
-    assert 'hot path: python' in log and 'hot path: native' not in log, log
-    if 'NUMBA_DISABLE_JIT' in env:
-        assert 'NUMBA_DISABLE_JIT' in log, log   # the reason is given
-
-
-def test_bad_hot_path_value_stops_the_node(tmp_path):
-    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
-                          'robot_description:=x'], env=ros_env(INVDYN_HOT_PATH='compiled'),
-                         capture_output=True, text=True, timeout=60)
-    assert run.returncode != 0
-    assert "INVDYN_HOT_PATH='compiled'" in run.stderr + run.stdout, run.stderr
-
-
 def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
     """Start the node with ``env``; return (its first answer, its log) after a clean stop."""
     proc = start(ns, tmp_path, **env)
@@ -71,6 +42,29 @@ def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
         rc, out, err = stop(proc, 2)
     assert rc == 0, err
     return answer, err + out
+
+
+@pytest.mark.parametrize('env', [{'INVDYN_HOT_PATH': 'python'}, {'NUMBA_DISABLE_JIT': '1'}],
+                         ids=['INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
+def test_python_hot_path_from_the_environment(ros_context, tmp_path, native_only, env):
+    ns = f'/native_env{os.getpid()}_{sorted(env)[0].lower()}'
+    answer, log = first_answer_and_log(ns, tmp_path, ros_context, **env)
+    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
+    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
+    assert list(answer.name) == NAMES
+    assert 'hot path: python' in log and 'hot path: native' not in log, log
+    if 'NUMBA_DISABLE_JIT' in env:
+        assert 'NUMBA_DISABLE_JIT' in log, log   # the reason is given
+
+
+@pytest.mark.parametrize('name, value', [('INVDYN_HOT_PATH', 'compiled'),
+                                         ('INVDYN_NATIVE_BUILD', 'later')])
+def test_bad_environment_value_stops_the_node(name, value):
+    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
+                          'robot_description:=x'], env=ros_env(**{name: value}),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert f'{name}={value!r}' in run.stderr + run.stdout, run.stderr
 
 
 def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, native_only):
@@ -89,14 +83,6 @@ def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, nati
     answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
     assert 'hot path: native' in log and 'hot path: python' not in log, log
-
-
-def test_bad_build_mode_stops_the_node():
-    run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
-                          'robot_description:=x'], env=ros_env(INVDYN_NATIVE_BUILD='later'),
-                         capture_output=True, text=True, timeout=60)
-    assert run.returncode != 0
-    assert "INVDYN_NATIVE_BUILD='later'" in run.stderr + run.stdout, run.stderr
 
 
 def test_a_second_background_build_leaves_it_to_the_first(tmp_path):
