@@ -8,9 +8,15 @@ subscription made first goes first), and DDS may deliver two topics out of order
 answers are computed with the acceleration or wrench of a neighbouring sample: "mispaired",
 right for the inputs of samples up to MAX_LAG earlier or later (a reliable topic repairs a lost
 packet a few milliseconds late; a node starved of CPU falls tens of milliseconds behind on one
-topic), or with a zero acceleration or wrench (the node drops inputs older than its timeouts,
-0.1 s). Anything else that disagrees is "wrong": an exact match (1e-9) with the dynamics of
-some other sample's inputs does not happen by chance.
+topic; a player starved of CPU catches up in a burst, in which one topic can run ahead of
+another by more than the node's timeouts, since those count from arrival), or with a zero
+acceleration or wrench (the node drops inputs older than its timeouts, 0.1 s). Anything else
+that disagrees is "wrong": an exact match (1e-9) with the dynamics of some other sample's
+inputs does not happen by chance.
+
+τ is affine in the acceleration and in the wrench (τ(a, w) = τ(a, 0) + τ(0, w) − τ(0, 0)), so
+every pairing of the window's accelerations with its wrenches is checked from one batch of
+each, not from their product.
 """
 from __future__ import annotations
 
@@ -24,7 +30,7 @@ from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.bag.compare import efforts
 import numpy as np
 
-MAX_LAG = 50
+MAX_LAG = 250
 """Samples an acceleration or wrench may be away from its joint state to count as mispaired."""
 
 
@@ -86,13 +92,21 @@ def judge(bag: str | os.PathLike, answers_topic: str = '/feedforward_torques',
     for r in np.flatnonzero(~ok):
         k = rows[r]
         acc = _options(a, k)
-        wrench = None if w is None else _options(w, k)
-        n_w = 1 if wrench is None else len(wrench)
-        tau = model.inverse_dynamics(
-            np.repeat(q[k][None], len(acc) * n_w, axis=0),
-            np.repeat(v[k][None], len(acc) * n_w, axis=0), np.repeat(acc, n_w, axis=0),
-            None if wrench is None else np.tile(wrench, (len(acc), 1)))
-        mispaired[r] = bool(np.any(np.max(np.abs(tau - answers[r]), axis=1) <= limit))
+        qk, vk = np.repeat(q[k][None], len(acc), axis=0), np.repeat(v[k][None], len(acc), axis=0)
+        by_acc = model.inverse_dynamics(qk, vk, acc)                    # τ(a_i, 0)
+        if w is None:
+            err = np.abs(by_acc - answers[r])
+        else:
+            wrench = _options(w, k)
+            zero = np.zeros_like(acc[:1])
+            n_w = len(wrench)
+            # τ(0, w_j) − τ(0, 0) − answer, then every (i, j) at once.
+            by_w = model.inverse_dynamics(np.repeat(q[k][None], n_w, axis=0),
+                                          np.repeat(v[k][None], n_w, axis=0),
+                                          np.repeat(zero, n_w, axis=0), wrench)
+            base = model.inverse_dynamics(q[k], v[k], zero[0])
+            err = np.abs(by_acc[:, None, :] + (by_w - base - answers[r])[None, :, :])
+        mispaired[r] = bool(np.any(np.max(err, axis=-1) <= limit))
     wrong = ~ok & ~mispaired
     worst = float(np.max(np.abs(result.computed - answers)[wrong])) if np.any(wrong) else 0.0
     return Verdict(answered=int(rows.size), states=int(len(result.all_stamps)),

@@ -313,6 +313,9 @@ def test_judge_sorts_answers(tmp_path, arm, traj):
     answers[30] = at(30, np.zeros(7), w[30])
     answers[40] = at(40, traj.a[40], np.zeros(6))
     answers[50] *= 1.001
+    # A player catching up after a stall: the acceleration 120 samples (0.24 s) behind.
+    answers[300] = at(300, traj.a[180], w[300])
+    answers[400] = at(400, traj.a[1000], w[400])   # 600 samples away: beyond MAX_LAG
     maker = BagMaker(tmp_path / 'answers')
     stamps = BagMaker.T0 + np.round(traj.t * 1e9).astype(np.int64)
     for k in range(len(traj.t)):
@@ -321,9 +324,9 @@ def test_judge_sorts_answers(tmp_path, arm, traj):
                               arm.joint_names, effort=answers[k])
     verdict = judge(path, answers_bag=maker.close())
     assert (verdict.states, verdict.answered) == (len(traj.t), len(traj.t) - 1)
-    assert list(verdict.mispaired) == [10, 20, 30, 40]
-    assert list(verdict.wrong) == [50]  # an index among the answered states
-    assert verdict.right == len(traj.t) - 6
+    assert list(verdict.mispaired) == [10, 20, 30, 40, 299]   # indices among the answered
+    assert list(verdict.wrong) == [50, 399]
+    assert verdict.right == len(traj.t) - 8
     assert 'WRONG' in verdict.line()
 
 

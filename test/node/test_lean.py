@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 from invdyn_ros import RobotModel
 from invdyn_ros.node import lean
@@ -132,7 +133,11 @@ def test_the_executable_runs_lean_and_answers(ros_context, tmp_path):
     try:
         first = peer.first_answer(proc)
         scipy_linalg = _mapped_rss(proc.pid, '/scipy/linalg/')
-        llvm = _mapped_rss(proc.pid, 'libllvmlite')
+        # The trim runs once start-up is over, which may come just after the first answer.
+        deadline = time.monotonic() + 15.0
+        while (llvm := _mapped_rss(proc.pid, 'libllvmlite')) >= 10_000 \
+                and time.monotonic() < deadline:
+            time.sleep(0.1)
         peer.got.clear()
         peer.answers.clear()
         peer.pub.publish(JointState(name=NAMES, position=Q, velocity=[0.3] * 7))
