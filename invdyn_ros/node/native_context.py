@@ -32,6 +32,20 @@ def _deadline(received: float, timeout: float) -> int:
     return max(0, int((received + timeout) * _NS))
 
 
+def _borrowed(native: Any, keep: Dict[str, Any], name: str, template) -> Tuple[int, int, int]:
+    """
+    Copy a message template into ``keep`` as rcl's serialized message over it.
+
+    Return (buffer address, its size [bytes], message address): the callback writes the stamp
+    and values into the buffer and publishes the message.
+    """
+    data = np.frombuffer(bytes(template.buf), np.uint8).copy()
+    message = rcl_ffi.SerializedMessage()
+    native._rcl.borrowed(message, _address(data), data.size)
+    keep[name + 'buf'], keep[name + 'msg'] = data, message
+    return _address(data), data.size, ctypes.addressof(message)
+
+
 def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[str, Any]]:
     """
     Return (words, arrays) answering ``answered``'s layout on ``cfg``, or (None, {}).
@@ -96,14 +110,10 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         if template is None:
             words[msg_word] = 0
             continue
-        data = np.frombuffer(bytes(template.buf), np.uint8).copy()
-        message = rcl_ffi.SerializedMessage()
-        native._rcl.borrowed(message, _address(data), data.size)
-        keep[name + 'buf'], keep[name + 'msg'] = data, message
-        words[buf_word], words[off_word] = _address(data), template.offset
-        words[msg_word] = ctypes.addressof(message)
+        words[buf_word], size, words[msg_word] = _borrowed(native, keep, name, template)
+        words[off_word] = template.offset
         if name == 'out':
-            words[k.X_OUTLEN] = data.size
+            words[k.X_OUTLEN] = size
     words[k.H_PUB] = native._node.publisher_pointer('torques')
     words[k.H_CMD] = native._node.publisher_pointer('command')
     words[k.X_OBS] = 0
@@ -153,12 +163,9 @@ def _observer_context(native: Any, cfg, entry, keep: Dict[str, Any],
             ('f', state.wrench, k.X_WBUF, k.X_WLEN, k.X_WOFF, k.X_WMSG)):
         if template is None:
             continue
-        data = np.frombuffer(bytes(template.buf), np.uint8).copy()
-        message = rcl_ffi.SerializedMessage()
-        native._rcl.borrowed(message, _address(data), data.size)
-        keep[name + 'buf'], keep[name + 'msg'] = data, message
-        words.update({buf_word: _address(data), len_word: data.size,
-                      off_word: template.offset, msg_word: ctypes.addressof(message)})
+        words[buf_word], words[len_word], words[msg_word] = _borrowed(native, keep, name,
+                                                                      template)
+        words[off_word] = template.offset
     nb = cb.shape[0]
     for name, word, shape in (('orw', k.X_ORW, (nb, 3, 3)), ('opw', k.X_OPW, (nb, 3)),
                               ('os', k.X_OS, (nb, 6)), ('ov', k.X_OV, (nb, 6)),

@@ -66,8 +66,8 @@ TAG_JOINT_STATES = 0
 """R_TAGS: a slot's topic, 0 for joint_states, k for the input subscription H_INk."""
 _ZERO = np.uint64(0)
 _ONE = np.uint64(1)
-_F_M = (3, 4, 5, 0, 1, 2)
-"""WrenchStamped's (force, torque) from invdyn_ros's (m, f)."""
+_F_M = np.array([3, 4, 5, 0, 1, 2], np.int64)
+"""WrenchStamped's (force, torque) from invdyn_ros's (m, f): the indices into F."""
 
 
 # ---------------------------------------------------------------- pointers and calls
@@ -202,17 +202,9 @@ def _answer(T, slot, now) -> bool:
         if not np.isfinite(tau[k]):
             return False   # Python refuses it as an overflow
     nout = _n(T[X_NOUT])
-    out = carray(_f64(T[X_OUT]), (nout,))
-    index = carray(_i64(T[X_OUTIDX]), (nout,))
-    for k in range(nout):
-        out[k] = tau[index[k]]
-    answer = carray(_u8(T[X_OUTBUF]), (_n(T[X_OUTLEN]),))
-    for i in range(4, 12):   # header.stamp: the input's (both little-endian)
-        answer[i] = got[i]
-    _call3(T[F_MEMCPY], T[X_OUTBUF] + T[X_OUTOFF], T[X_OUT], np.uint64(8 * nout))
-    if _call3(T[F_PUBLISH], T[H_PUB], T[X_OUTMSG], _ZERO) != 0:
-        T[C_PUBLISH_FAILED] += np.uint64(1)
-    if T[X_CMDMSG] != _ZERO:
+    _publish_values(T, got, tau, carray(_i64(T[X_OUTIDX]), (nout,)), X_OUT, X_OUTBUF, X_OUTLEN,
+                    X_OUTOFF, X_OUTMSG, H_PUB)
+    if T[X_CMDMSG] != _ZERO:   # the same values, already in X_OUT
         _call3(T[F_MEMCPY], T[X_CMDBUF] + T[X_CMDOFF], T[X_OUT], np.uint64(8 * nout))
         if _call3(T[F_PUBLISH], T[H_CMD], T[X_CMDMSG], _ZERO) != 0:
             T[C_PUBLISH_FAILED] += np.uint64(1)
@@ -234,17 +226,17 @@ def _stamp_ns(got) -> np.int64:
 
 
 @njit(cache=True)
-def _publish_values(T, got, values, index, buf_word, len_word, off_word, msg_word,
+def _publish_values(T, got, values, index, out_word, buf_word, len_word, off_word, msg_word,
                     pub_word) -> None:
-    """Write stamp and values[index] into a template and publish it."""
+    """Publish a template with the input's stamp and values[index] (out_word: the scratch)."""
     nout = index.shape[0]
-    out = carray(_f64(T[X_ROUT]), (nout,))
+    out = carray(_f64(T[out_word]), (nout,))
     for k in range(nout):
         out[k] = values[index[k]]
     answer = carray(_u8(T[buf_word]), (_n(T[len_word]),))
-    for i in range(4, 12):
+    for i in range(4, 12):   # header.stamp: the input's (both little-endian)
         answer[i] = got[i]
-    _call3(T[F_MEMCPY], T[buf_word] + T[off_word], T[X_ROUT], np.uint64(8 * nout))
+    _call3(T[F_MEMCPY], T[buf_word] + T[off_word], T[out_word], np.uint64(8 * nout))
     if _call3(T[F_PUBLISH], T[pub_word], T[msg_word], _ZERO) != 0:
         T[C_PUBLISH_FAILED] += _ONE
 
@@ -291,7 +283,7 @@ def _observe(T, got, q, v, tau_m) -> None:
     r = mem[2]
     index = carray(_i64(T[X_OUTIDX]), (_n(T[X_NOUT]),))
     if T[X_LISTEN_R] != _ZERO:
-        _publish_values(T, got, r, index, X_RBUF, X_RLEN, X_ROFF, X_RMSG, H_RPUB)
+        _publish_values(T, got, r, index, X_ROUT, X_RBUF, X_RLEN, X_ROFF, X_RMSG, H_RPUB)
     if T[H_WPUB] != _ZERO and T[X_LISTEN_F] != _ZERO:
         par = carray(_f64(T[X_OPAR]), (2,))   # damping, singular region
         F = carray(_f64(T[X_FW]), (6,))
@@ -301,15 +293,7 @@ def _observe(T, got, q, v, tau_m) -> None:
                        carray(_f64(T[X_OJ]), (6, n)), carray(_f64(T[X_ORW]), (nb, 3, 3)),
                        carray(_f64(T[X_OPW]), (nb, 3)), carray(_f64(T[X_OA]), (6, 6)),
                        carray(_f64(T[X_OU]), (6, 6))) == OK:
-            answer = carray(_u8(T[X_WBUF]), (_n(T[X_WLEN]),))
-            for i in range(4, 12):
-                answer[i] = got[i]
-            values = carray(_f64(T[X_ROUT]), (6,))
-            for k in range(6):
-                values[k] = F[_F_M[k]]
-            _call3(T[F_MEMCPY], T[X_WBUF] + T[X_WOFF], T[X_ROUT], np.uint64(48))
-            if _call3(T[F_PUBLISH], T[H_WPUB], T[X_WMSG], _ZERO) != 0:
-                T[C_PUBLISH_FAILED] += _ONE
+            _publish_values(T, got, F, _F_M, X_ROUT, X_WBUF, X_WLEN, X_WOFF, X_WMSG, H_WPUB)
     if monitor:
         _monitor(T, stamp, r, active, any_active)
 

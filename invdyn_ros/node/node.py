@@ -252,9 +252,7 @@ class InverseDynamicsNode(Node):
 
     def publisher_pointer(self, which: str) -> int:
         """Return the rcl_publisher_t address of 'torques', 'command' or an observer topic."""
-        pub = {'torques': self._pub, 'command': self._cmd_pub}.get(which)
-        if which in self._observer_pubs:
-            pub = self._observer_pubs[which]
+        pub = {'torques': self._pub, 'command': self._cmd_pub, **self._observer_pubs}.get(which)
         return 0 if pub is None else int(pub.handle.pointer)
 
     def _gravity_subscription(self, qos: QoSProfile) -> list:
