@@ -110,6 +110,21 @@ def arm(module_context):
 
 
 @pytest.fixture(scope='module')
+def held(module_context):
+    """
+    Yield a harness for arm7 (tip tool0) whose accelerations and wrench are held for a minute.
+
+    With the default 0.1 s a loaded machine can let one expire between its acceptance and the
+    state it is meant for: for tests about the torques of those inputs, not their timeouts.
+    """
+    from node_harness import ARM, Harness, overrides
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0',
+                                          acceleration_timeout=60.0, wrench_timeout=60.0))
+    yield h
+    h.close()
+
+
+@pytest.fixture(scope='module')
 def model():
     """Return the core model of arm7 with tip tool0."""
     from invdyn_ros import RobotModel

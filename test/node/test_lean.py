@@ -10,7 +10,6 @@ import sys
 import textwrap
 import time
 
-from invdyn_ros import RobotModel
 from invdyn_ros.node import lean
 import numpy as np
 import pytest
@@ -124,7 +123,7 @@ def _mapped_rss(pid: int, needle: str) -> int:
     return total
 
 
-def test_the_executable_runs_lean_and_answers(ros_context, tmp_path):
+def test_the_executable_runs_lean_and_answers(ros_context, tmp_path, model):
     """invdyn_node: no scipy.linalg mapped, LLVM's code out of RSS, torques as before."""
     from test_node_process import ARM, CONFIG, NAMES, params_file, Peer, Q, start, stop
     ns = f'/lean{os.getpid()}'
@@ -149,7 +148,6 @@ def test_the_executable_runs_lean_and_answers(ros_context, tmp_path):
     assert rc == 0, err
     assert scipy_linalg == 0
     assert 0 <= llvm < 10_000, f'libllvmlite still has {llvm} kB resident'
-    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
     np.testing.assert_allclose(first.effort, model.gravity_torques(Q), atol=1e-12)
     np.testing.assert_allclose(moving.effort, model.inverse_dynamics(Q, [0.3] * 7, [0.0] * 7),
                                atol=1e-12)

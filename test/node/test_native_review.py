@@ -17,10 +17,8 @@ inputs now go through the same ring as the joint states.
 """
 import time
 
-from invdyn_ros import RobotModel
 from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT, trajectory
 import numpy as np
-import pytest
 
 
 def _handled(h: Harness) -> int:
@@ -29,14 +27,12 @@ def _handled(h: Harness) -> int:
     return h.node.activity.counts['joint_states'] + (native.counts()[0] if native else 0)
 
 
-def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context):
+def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context, native_only):
     """A burst longer than the ring, Python held back meanwhile: every state is handled."""
     from invdyn_ros.node import native_path
     h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0'))
     try:
         native = h.node.native
-        if native is None:
-            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
         h.torques(NAMES, Q)                       # the Python path answers, the context is on
         extra = 20                                # fewer than rcl's queue (STREAM_DEPTH) keeps
         before = _handled(h)
@@ -57,7 +53,7 @@ def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context):
         h.close()
 
 
-def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
+def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context, native_only):
     """The joint_states count a diagnostics status reports never goes down at deactivate."""
     from lifecycle_msgs.msg import Transition
     from test_node_lifecycle import start
@@ -66,8 +62,6 @@ def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
         assert h.transition(Transition.TRANSITION_CONFIGURE)
         assert h.transition(Transition.TRANSITION_ACTIVATE)
         h.wait_active_io()
-        if h.node.native is None:
-            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
         for _ in range(20):                        # the first by Python, the rest natively
             h.torques(NAMES, Q)
         h.wait(lambda: h.node.native.counts()[1] > 0, 'a state answered natively')
@@ -83,13 +77,10 @@ def test_deactivating_a_managed_node_keeps_its_joint_state_count(ros_context):
         h.close()
 
 
-def test_an_acceleration_sent_before_a_state_is_applied_to_it(ros_context):
+def test_an_acceleration_sent_before_a_state_is_applied_to_it(ros_context, model, native_only):
     """Inputs are applied in arrival order across topics (as the EventsExecutor runs them)."""
     h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0'))
     try:
-        if h.node.native is None:
-            pytest.skip('the native path does not run here (INVDYN_HOT_PATH=python?)')
-        model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
         h.torques(NAMES, Q)                               # the context is on
         wrong = []
         for k in range(20):

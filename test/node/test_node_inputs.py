@@ -212,21 +212,15 @@ def test_wrench_whose_re_expression_overflows(module_context, capfd):
     assert 're-expressed at the tip is not finite' in capfd.readouterr().err
 
 
-def test_nan_acceleration_of_a_non_model_joint_is_ignored(module_context, model):
+def test_nan_acceleration_of_a_non_model_joint_is_ignored(held, model):
     names = NAMES + ['gripper']
     acc = [0.0] * 6 + [2.0, float('nan')]
-    # The accelerations held for a minute: the default 0.1 s can expire on a loaded machine.
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link='tool0',
-                                          acceleration_timeout=60.0))
-    try:
-        before = h.node.activity.counts['desired_accelerations']
-        h.pub_acc.publish(trajectory(names, acc))
-        h.wait(lambda: h.node.activity.counts['desired_accelerations'] > before,
-               'the trajectory accepted')
-        expected = model.inverse_dynamics(Q, np.zeros(7), acc[:7])
-        np.testing.assert_allclose(h.torques(NAMES, Q), expected, atol=1e-10)
-    finally:
-        h.close()
+    before = held.node.activity.counts['desired_accelerations']
+    held.pub_acc.publish(trajectory(names, acc))
+    held.wait(lambda: held.node.activity.counts['desired_accelerations'] > before,
+              'the trajectory accepted')
+    expected = model.inverse_dynamics(Q, np.zeros(7), acc[:7])
+    np.testing.assert_allclose(held.torques(NAMES, Q), expected, atol=1e-10)
 
 
 def test_incompatible_publisher_is_reported(module_context, capfd):

@@ -13,27 +13,17 @@ import subprocess
 import sys
 import time
 
-from invdyn_ros import RobotModel
 from invdyn_ros.node import native_build
 from node_harness import ARM, NAMES, Q
 import numpy as np
 import pytest
-from test_node_process import CONFIG, params_file, Peer, stop
+from test_node_process import CONFIG, params_file, Peer, start, stop
 from tools.procs import ros_env, VENV_BIN
 
 
-def start(namespace: str, tmp_path, **env: str) -> subprocess.Popen:
-    """Start the console script for arm7 in ``namespace`` with ``env`` added."""
-    desc = params_file(tmp_path / 'desc.yaml', robot_description=ARM)
-    args = [str(VENV_BIN / 'invdyn_node'), '--ros-args', '-r', f'__ns:={namespace}',
-            '--params-file', str(CONFIG), '--params-file', str(desc)]
-    return subprocess.Popen(args, env=ros_env(**env), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-
-
 def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
-    """Start the node with ``env``; return (its first answer, its log) after a clean stop."""
-    proc = start(ns, tmp_path, **env)
+    """Start the node for arm7 with ``env``; return (its first answer, its log) after a stop."""
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM), **env)
     peer = Peer(ros_context, ns)
     try:
         answer = peer.first_answer(proc)
@@ -46,10 +36,9 @@ def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
 
 @pytest.mark.parametrize('env', [{'INVDYN_HOT_PATH': 'python'}, {'NUMBA_DISABLE_JIT': '1'}],
                          ids=['INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
-def test_python_hot_path_from_the_environment(ros_context, tmp_path, native_only, env):
+def test_python_hot_path_from_the_environment(ros_context, tmp_path, model, native_only, env):
     ns = f'/native_env{os.getpid()}_{sorted(env)[0].lower()}'
     answer, log = first_answer_and_log(ns, tmp_path, ros_context, **env)
-    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
     assert list(answer.name) == NAMES
     assert 'hot path: python' in log and 'hot path: native' not in log, log
@@ -67,11 +56,11 @@ def test_bad_environment_value_stops_the_node(name, value):
     assert f'{name}={value!r}' in run.stderr + run.stdout, run.stderr
 
 
-def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, native_only):
+def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, model,
+                                                     native_only):
     """An empty numba cache: torques at once on the Python path, a child builds the callback."""
     cache = tmp_path / 'numba'
     ns = f'/native_build{os.getpid()}'
-    model = RobotModel.from_urdf_string(ARM, tip_link='tool0')
     answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
     assert 'hot path: python (the compiled callback is not built yet' in log, log

@@ -34,12 +34,12 @@ def params_file(path: Path, **values) -> Path:
     return path
 
 
-def start(namespace: str, *files: Path) -> subprocess.Popen:
-    """Start the console script in ``namespace`` with the given parameter files."""
+def start(namespace: str, *files: Path, **env: str) -> subprocess.Popen:
+    """Start the console script in ``namespace`` with the given parameter files and ``env``."""
     args = [str(VENV_BIN / 'invdyn_node'), '--ros-args', '-r', f'__ns:={namespace}']
     for f in files:
         args += ['--params-file', str(f)]
-    return subprocess.Popen(args, env=ros_env(), stdout=subprocess.PIPE,
+    return subprocess.Popen(args, env=ros_env(**env), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
 

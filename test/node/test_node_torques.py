@@ -53,20 +53,6 @@ def test_empty_velocity_is_zero_velocity(arm, model, oracle):
     assert_close(tau, oracle.gravity_torques(q), 1e-9, 'gravity vs pinocchio')
 
 
-@pytest.fixture(scope='module')
-def held(module_context):
-    """
-    Yield a harness whose accelerations and wrench are held for a minute.
-
-    With the default 0.1 s a loaded machine can let one expire between its acceptance and the
-    state it is meant for; these tests are about the torques, not about timeouts.
-    """
-    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP,
-                                          acceleration_timeout=60.0, wrench_timeout=60.0))
-    yield h
-    h.close()
-
-
 def send_and_count(h: Harness, topic: str, publisher, msg) -> None:
     """Publish ``msg`` and wait until the node has accepted it."""
     before = h.node.activity.counts[topic]

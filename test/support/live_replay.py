@@ -36,9 +36,8 @@ def replay_through_node(bag: Path, node_args: Sequence[str], inputs: Sequence[st
         with Probe() as probe:
             # The player latches the description only while it runs.
             assert probe.wait_for_subscribers({'/robot_description': 1}, 120.0), \
-                finish(node, 10, interrupt=True)[1]
-        _play(bag, '/robot_description')
-        with Probe() as probe:
+                f'node never subscribed to /robot_description (exit status {node.poll()})'
+            _play(bag, '/robot_description')
             assert probe.wait_for_answer(first_joint_state(bag), 60.0), 'node never answered'
             recorder = _start([sys.executable, '-m', 'invdyn_ros.cli.record', '-o', str(answers),
                                '/feedforward_torques', '--idle-timeout', '3', '--duration',
