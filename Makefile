@@ -3,6 +3,18 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
+# The development venvs install the exact versions of a lock file (hashes checked); `make lock`
+# regenerates the locks from the requirements*.txt ranges with uv, itself pinned here.
+LOCK := requirements-dev.lock
+NUMPY1_LOCK := requirements-numpy1.lock
+UV_VERSION := 0.13.15
+TOOLS_VENV := .venv-tools
+UV := $(TOOLS_VENV)/bin/uv
+COMPILE := pip compile --generate-hashes --python-version 3.11 --upgrade --quiet \
+	--custom-compile-command 'make lock'
+# `make test-latest`: a throw-away venv of the newest versions the ranges allow.
+LATEST_VENV := .venv-latest
+
 # rclpy processes stay on loopback, on a domain of their own unless the caller picks one.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 61
@@ -13,26 +25,38 @@ NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/tes
 	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
 	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 demo bench bags lint mutate clean
+.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo bench bags lint mutate clean
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt setup.py setup.cfg package.xml
+# The last step compiles (or loads from numba's cache) every kernel and the joint-state callback,
+# so that the first node started answers on the compiled path from its first message.
+$(STAMP): $(LOCK) setup.py setup.cfg package.xml
 	test -x $(PY) || python3 -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -r requirements-dev.txt
-	$(PY) -m pip install -e .
+	$(PY) -m pip install --require-hashes -r $(LOCK)
+	$(PY) -m pip install --no-deps --no-build-isolation -e .
+	$(PY) -m invdyn_ros.node.native_build
 	touch $@
 
+$(UV):
+	test -x $(TOOLS_VENV)/bin/python || python3 -m venv $(TOOLS_VENV)
+	$(TOOLS_VENV)/bin/python -m pip install uv==$(UV_VERSION)
+
+# Run after editing a requirements*.txt, or to take upstream releases (then make test).
+lock: $(UV)
+	$(UV) $(COMPILE) requirements-dev.txt -o $(LOCK)
+	$(UV) $(COMPILE) requirements-numpy1.txt -o $(NUMPY1_LOCK)
+
 # pytest's exit code 5 (no test collected) is a failure here, not a pass.
+NO_TESTS_FAIL = rc=$$?; [ $$rc -ne 5 ] || { echo 'make test: no tests were collected'; rc=1; }; \
+	exit $$rc
 test: $(STAMP)
-	$(PY) -m pytest -q test; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo 'make test: no tests were collected'; exit 1; fi; exit $$rc
+	$(PY) -m pytest -q test; $(NO_TESTS_FAIL)
 
 # The core and invdyn_check on numpy 1.26 (what python3-numpy is on Jazzy), from a venv of its own.
-$(NUMPY1_VENV)/.installed: requirements-numpy1.txt
+$(NUMPY1_VENV)/.installed: $(NUMPY1_LOCK)
 	test -x $(NUMPY1_VENV)/bin/python || python3 -m venv $(NUMPY1_VENV)
-	$(NUMPY1_VENV)/bin/python -m pip install -r requirements-numpy1.txt
+	$(NUMPY1_VENV)/bin/python -m pip install --require-hashes -r $(NUMPY1_LOCK)
 	touch $@
 
 venv-numpy1: $(NUMPY1_VENV)/.installed
@@ -41,6 +65,20 @@ venv-numpy1: $(NUMPY1_VENV)/.installed
 test-numpy1: $(NUMPY1_VENV)/.installed
 	PYTHONPATH=$(CURDIR) NUMBA_CACHE_DIR=$(CURDIR)/$(NUMPY1_VENV)/numba-cache \
 	$(NUMPY1_VENV)/bin/python -m pytest -q -p no:cacheprovider $(NUMPY1_TESTS)
+
+# The whole suite on the newest releases within the ranges, in a venv made anew (with its own
+# numba cache): finds the next upstream change before it reaches the lock. Not part of CI.
+LATEST_PY := $(LATEST_VENV)/bin/python
+LATEST_CACHE := NUMBA_CACHE_DIR=$(CURDIR)/$(LATEST_VENV)/numba-cache
+test-latest:
+	rm -rf $(LATEST_VENV)
+	python3 -m venv $(LATEST_VENV)
+	$(LATEST_PY) -m pip install --upgrade pip
+	$(LATEST_PY) -m pip install --upgrade --upgrade-strategy eager -r requirements-dev.txt
+	$(LATEST_PY) -m pip install --no-deps --no-build-isolation -e .
+	$(LATEST_PY) -m pip list --format=freeze | grep -i -E '^(numpy|numba|mypy|ros-jazzy-rclpy)=='
+	$(LATEST_CACHE) $(LATEST_PY) -m invdyn_ros.node.native_build
+	$(LATEST_CACHE) $(LATEST_PY) -m pytest -q test; $(NO_TESTS_FAIL)
 
 demo: $(STAMP)
 	$(PY) -m tools.demo
@@ -69,4 +107,4 @@ mutate: $(STAMP)
 	$(PY) -m tools.mutate
 
 clean:
-	rm -rf build install log .pytest_cache .mypy_cache
+	rm -rf build install log .pytest_cache .mypy_cache $(LATEST_VENV)

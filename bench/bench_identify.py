@@ -24,9 +24,8 @@ sys.path.insert(0, str(ROOT))
 from invdyn_ros.bag.identify import (  # noqa: E402, I100
     DEFAULT_TERMS, identify, IdentifyOptions,
 )
+from realdata import realdata  # noqa: E402
 from tools.ident_bags import make_identification_bag, true_robot  # noqa: E402
-
-KUKA = [p / 'shared' / 'realdata' / 'kuka_lwr4' for p in (ROOT.parent, ROOT.parents[1])]
 
 
 def kuka(data: Path, terms, out: Path) -> None:
@@ -81,7 +80,7 @@ def speed(tmp: Path, duration: float, rate: float, terms) -> None:
 def main() -> None:
     """Run both parts and print their lines."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--kuka', type=Path, default=next((p for p in KUKA if p.is_dir()), None),
+    parser.add_argument('--kuka', type=Path, default=realdata('kuka_lwr4'),
                         help='directory with run1/, run2/ and the URDF')
     parser.add_argument('--identify', default=','.join(DEFAULT_TERMS))
     parser.add_argument('--duration', type=float, default=20.0)

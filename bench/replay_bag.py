@@ -2,11 +2,11 @@
 """
 bench_node's replay: a real robot's joint states as a 1 kHz bag, played into invdyn_node.
 
-The KUKA LWR4+ recordings in /work/shared/realdata/kuka_lwr4 (development data, never copied into
-the package) are sampled at about 200 Hz; :func:`resample` interpolates position, velocity and
-measured effort linearly onto a 1 kHz grid of header stamps and writes them to a temporary MCAP
-bag with one topic, /joint_states. Without that data the bundled arm7 excitation bag (500 Hz)
-is resampled the same way.
+The KUKA LWR4+ recordings in ../shared/realdata/kuka_lwr4 beside the clone (development data,
+never copied into the package) are sampled at about 200 Hz; :func:`resample` interpolates
+position, velocity and measured effort linearly onto a 1 kHz grid of header stamps and writes
+them to a temporary MCAP bag with one topic, /joint_states. Without that data the bundled arm7
+excitation bag (500 Hz) is resampled the same way.
 """
 from pathlib import Path
 import signal
@@ -19,10 +19,8 @@ from typing import List, Tuple
 from invdyn_ros.bag.bagio import BagReader, BagWriter
 from invdyn_ros.bag.msgs import JOINT_STATE, joint_state_cdr
 import numpy as np
+from realdata import realdata, ROOT
 import yaml
-
-REALDATA = Path('/work/shared/realdata/kuka_lwr4')
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def console(name: str) -> List[str]:
@@ -32,8 +30,9 @@ def console(name: str) -> List[str]:
 
 def source() -> Tuple[Path, str, str]:
     """Return (bag, URDF text, description) of the joint states to replay."""
-    if (REALDATA / 'run1').is_dir():
-        return (REALDATA / 'run1', (REALDATA / 'kuka_lwr4_centroepiaggio.urdf').read_text(),
+    kuka = realdata('kuka_lwr4')
+    if kuka is not None and (kuka / 'run1').is_dir():
+        return (kuka / 'run1', (kuka / 'kuka_lwr4_centroepiaggio.urdf').read_text(),
                 'KUKA LWR4+ run1 (real, ~200 Hz)')
     return (ROOT / 'bags' / 'arm7_excitation', (ROOT / 'urdf' / 'arm7.urdf').read_text(),
             'bundled arm7_excitation (simulated, 500 Hz)')

@@ -9,7 +9,8 @@
 4. stop everything, then run invdyn_check on the recording (the offline, batched computation
    against Pinocchio), judge the live answers against the recorded inputs, and compare them
    with the answers recorded in the bag when it was made.
-Outputs go to out/demo/ (recording/, check.png, processes.log). Exit status 0 when it all worked.
+Outputs go to out/demo/ (recording/, check.png, processes.log). Exit status 0 when it all worked:
+every joint state answered, none wrong, at most MAX_MISPAIRED of them mispaired.
 """
 from __future__ import annotations
 
@@ -27,7 +28,11 @@ BAG = ROOT / 'bags' / 'arm7_excitation'
 OUT = ROOT / 'out' / 'demo'
 INPUTS = ['/robot_description', '/joint_states', '/desired_accelerations', '/tip_wrench',
           '/reference_torques']
+NODE_INPUTS = ['/robot_description', '/joint_states', '/desired_accelerations', '/tip_wrench']
+"""The played topics invdyn_node subscribes to (the recorder subscribes to all of them)."""
 RECORDED = INPUTS + ['/feedforward_torques']
+MAX_MISPAIRED = 0.001
+"""The share of joint states the live judge may find mispaired before the demo fails."""
 
 
 def say(text: str) -> None:
@@ -128,8 +133,11 @@ def main() -> int:
             if not probe.wait_for_subscribers({'/feedforward_torques': 1}, 30.0):
                 say('invdyn_record did not subscribe within 30 s')
                 return 1
+        # The node and the recorder listen; the graph may list one of them late.
+        both = [f'{topic}=2' for topic in NODE_INPUTS]
         subprocess.run(console('invdyn_play') + [str(BAG), '--topics', *INPUTS,
-                                                 '--wait-for-subscribers', '30'], check=True)
+                                                 '--wait-for-subscribers', '30',
+                                                 '--min-subscribers', *both], check=True)
         time.sleep(1.0)
         say('4/5 stopping recorder and node')
         stop(recorder, 'invdyn_record')
@@ -149,8 +157,9 @@ def _report(recording: Path, plot: Path, started: float) -> int:
     from invdyn_ros.bag.explain import judge
     import numpy as np
 
-    rc = check_main([str(recording), '--reference-topic', '/reference_torques', '--plot',
-                     str(plot)])
+    # Paths as the user would type them from the clone (make demo runs there).
+    rc = check_main([os.path.relpath(recording), '--reference-topic', '/reference_torques',
+                     '--plot', os.path.relpath(plot)])
     if rc != 0:
         return rc
     verdict = judge(recording)
@@ -164,7 +173,22 @@ def _report(recording: Path, plot: Path, started: float) -> int:
           f'made: max |difference| {float(same.max_abs.max()):.3e} N m')
     say(f'plot: {plot.relative_to(ROOT)}; recording: {recording.relative_to(ROOT)}; '
         f'{time.monotonic() - started:.0f} s in all')
-    return 1 if verdict.wrong.size else 0
+    return 0 if _passed(verdict) else 1
+
+
+def _passed(verdict) -> bool:
+    """Say whether the live judge's verdict is a pass; print why not."""
+    failures = []
+    if verdict.answered < verdict.states:
+        failures.append(f'{verdict.states - verdict.answered} joint states unanswered')
+    if verdict.wrong.size:
+        failures.append(f'{verdict.wrong.size} answered wrong')
+    if verdict.mispaired.size > MAX_MISPAIRED * verdict.states:
+        failures.append(f'{verdict.mispaired.size} mispaired, more than '
+                        f'{MAX_MISPAIRED:.1%} of {verdict.states}')
+    for failure in failures:
+        say(f'FAILED: {failure}')
+    return not failures
 
 
 def _only(series, stamps):

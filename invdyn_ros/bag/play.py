@@ -84,6 +84,11 @@ def play(args, stop) -> int:
         if missing:
             raise BagError(f'bag {reader.path}: no topic {", ".join(missing)} '
                            f'({reader.describe()})')
+        minimum = dict(args.min_subscribers)
+        unplayed = [t for t in minimum if t not in topics]
+        if unplayed:
+            raise BagError(f'--min-subscribers: {", ".join(unplayed)} not played '
+                           f'(played: {", ".join(topics)})')
         node = rclpy.create_node('invdyn_play')
         pubs = {}
         for name in topics:
@@ -92,7 +97,8 @@ def play(args, stop) -> int:
                 message_class(meta.msgtype), name,
                 qos_profile(meta.latched, args.qos_reliability, override=overrides.get(name)))
         try:
-            _wait_for_subscribers(node, pubs, args.wait_for_subscribers, stop, args.quiet)
+            _wait_for_subscribers(node, pubs, minimum, args.wait_for_subscribers, stop,
+                                  args.quiet)
             count = 0
             while not stop.is_set():
                 count += _play_once(reader, pubs, topics, args, stop)
@@ -106,23 +112,28 @@ def play(args, stop) -> int:
     return count
 
 
-def _unmatched(node, pubs: dict) -> list:
-    """Return 'topic (k of n)' for each topic whose known subscribers are not all matched."""
+def _unmatched(node, pubs: dict, minimum: dict) -> list:
+    """Return 'topic (k of n)' for each topic whose subscribers are not all matched."""
     lonely = []
     for topic, pub in pubs.items():
-        matched, known = pub.get_subscription_count(), node.count_subscribers(topic)
-        if matched == 0 or matched < known:
-            lonely.append(f'{topic} ({matched} of {max(known, 1)})')
+        matched = pub.get_subscription_count()
+        need = max(1, node.count_subscribers(topic), minimum.get(topic, 1))
+        if matched < need:
+            lonely.append(f'{topic} ({matched} of {need})')
     return lonely
 
 
-def _wait_for_subscribers(node, pubs: dict, seconds: float, stop, quiet: bool) -> None:
+def _wait_for_subscribers(node, pubs: dict, minimum: dict, seconds: float, stop,
+                          quiet: bool) -> None:
     """
     Wait up to ``seconds`` until every played topic has all its subscribers matched.
 
     A publisher whose subscriber has not matched it yet sends into the void: that is how a
     replay into a running node lost its first messages. Matched here means the publisher counts
-    at least one subscription and as many as the ROS graph lists for the topic.
+    at least one subscription, as many as the ROS graph lists for the topic, and at least
+    ``minimum[topic]``. The graph learns of each participant on its own: one discovered seconds
+    after another (a missed announcement waits for the next) is not listed yet, so a caller
+    that knows who will listen says how many.
     """
     if seconds <= 0:
         return
@@ -131,7 +142,7 @@ def _wait_for_subscribers(node, pubs: dict, seconds: float, stop, quiet: bool) -
         print(f'[invdyn_play] waiting up to {seconds:g} s for the subscribers of '
               f'{len(pubs)} topic(s) to match (--wait-for-subscribers)', file=sys.stderr)
     while not stop.is_set():
-        lonely = _unmatched(node, pubs)
+        lonely = _unmatched(node, pubs, minimum)
         waited = time.monotonic() - started
         if not lonely:
             if not quiet:

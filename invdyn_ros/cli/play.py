@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 from invdyn_ros.bag.play import DEFAULT_WAIT, play
+
+
+def _minimum(text: str) -> Tuple[str, int]:
+    """Parse one --min-subscribers item TOPIC=N (N ≥ 1)."""
+    topic, _, count = text.rpartition('=')
+    if not topic or not count.isdigit() or int(count) < 1:
+        raise argparse.ArgumentTypeError(f'--min-subscribers {text!r}: expected TOPIC=N, N ≥ 1')
+    return topic, int(count)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--wait-for-subscribers', type=float, default=DEFAULT_WAIT, metavar='S',
                    help='wait up to S seconds until every played topic has its subscribers '
                    f'matched (default {DEFAULT_WAIT:g}; 0: do not wait)')
+    p.add_argument('--min-subscribers', nargs='+', type=_minimum, default=[], metavar='TOPIC=N',
+                   help='with --wait-for-subscribers: also wait until TOPIC has at least N '
+                   'matched subscriptions (the graph may not list a participant discovered '
+                   'late yet)')
     p.add_argument('--quiet', action='store_true', help='no progress line')
     return p
 

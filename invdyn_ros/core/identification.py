@@ -161,9 +161,11 @@ def _newton_step(hess: np.ndarray, grad: np.ndarray) -> np.ndarray:
     scale = 1.0 / np.sqrt(np.maximum(np.diag(hess), 1e-300))
     S = hess * scale[:, None] * scale[None, :]
     try:
-        return np.linalg.solve(S, -grad * scale) * scale
+        scaled = np.linalg.solve(S, -grad * scale)
     except np.linalg.LinAlgError:
-        return -np.linalg.lstsq(S, grad * scale, rcond=None)[0] * scale
+        scaled = -np.linalg.lstsq(S, grad * scale, rcond=None)[0]
+    step: np.ndarray = scaled * scale
+    return step
 
 
 def solve(normal: Normal, prob: Problem, gamma: float, x0: Optional[np.ndarray] = None,
@@ -288,7 +290,8 @@ def data_share(normal: Normal, prob: Problem, x: np.ndarray, gamma: float) -> np
     scale = 1.0 / np.sqrt(np.maximum(np.diag(hess), 1e-300))
     S = hess * scale[:, None] * scale[None, :]
     R = np.linalg.solve(S, normal.H * scale[:, None] * scale[None, :])
-    return np.clip(np.diag(R), 0.0, 1.0)
+    share: np.ndarray = np.clip(np.diag(R), 0.0, 1.0)
+    return share
 
 
 def independent_columns(A: np.ndarray, rtol: float = 1e-6) -> List[int]:

@@ -124,6 +124,12 @@ def kernel(mode: str) -> ModuleType:
     return import_kernel()
 
 
+def warm_up_kernels() -> None:
+    """Compile (or load from numba's cache) every core kernel, for one state and for batches."""
+    from invdyn_ros.live import feedforward
+    feedforward.warm_up_model().warm_up()
+
+
 def start_background_build() -> None:
     """Start the child that builds the callback (it returns at once if another one is at it)."""
     subprocess.Popen([sys.executable, '-m', 'invdyn_ros.node.native_build', '--background'],
@@ -133,11 +139,12 @@ def start_background_build() -> None:
 
 def main(argv: Optional[List[str]] = None) -> int:
     """
-    Build the callback under a lock and mark it built: ``python -m invdyn_ros.node.native_build``.
+    Build every kernel and the callback under a lock: ``python -m invdyn_ros.node.native_build``.
 
-    The node's child (``--background``) runs at nice +10 and leaves at once if another process
-    holds the lock; by hand (or from the benchmarks) it waits for that one and returns when the
-    callback is built. Exit 0, or 1 (said on stderr) where it cannot be built.
+    ``make venv`` runs it, and so should an install (colcon, a container image) before the first
+    node starts. The node's child (``--background``) runs at nice +10 and leaves at once if
+    another process holds the lock; by hand (or from the benchmarks) it waits for that one and
+    returns when the callback is built. Exit 0, or 1 (said on stderr) where it cannot be built.
     """
     args = sys.argv[1:] if argv is None else argv
     background = '--background' in args
@@ -150,6 +157,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if background else 0))
             except BlockingIOError:
                 return 0   # another process is building it
+            warm_up_kernels()
             if not built():
                 import_kernel()
     except (OSError, Unavailable) as err:

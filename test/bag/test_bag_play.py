@@ -249,3 +249,24 @@ def test_no_wait_for_subscribers_plays_at_once(ros_context, arm_bags):
     _sent, _got, err = _count_into_running_subscriber(ros_context, arm_bags['mcap'],
                                                       ['--wait-for-subscribers', 0])
     assert 'waiting' not in err and 'done:' in err, err
+
+
+def test_min_subscribers_waits_for_that_many(ros_context, arm_bags):
+    """--min-subscribers TOPIC=N: one running subscriber of two asked for is not enough."""
+    sent, got, err = _count_into_running_subscriber(
+        ros_context, arm_bags['mcap'],
+        ['--wait-for-subscribers', 8, '--min-subscribers', '/joint_states=2'])
+    assert 'not all matched after 8 s: /joint_states (1 of 2); playing anyway' in err, err
+    assert got == sent, f'{len(sent - got)} of {len(sent)} lost'
+    sent, got, err = _count_into_running_subscriber(
+        ros_context, arm_bags['mcap'], ['--min-subscribers', '/joint_states=1'])
+    assert 'subscribers matched after' in err and got == sent, err
+
+
+def test_min_subscribers_refuses_what_it_cannot_mean(arm_bags):
+    """A count below 1 or a topic not played: exit 2 naming it."""
+    rc, _, err = finish(tool('play', arm_bags['mcap'], '--min-subscribers', '/joint_states=0'))
+    assert rc == 2 and "'/joint_states=0'" in err, err
+    rc, _, err = finish(tool('play', arm_bags['mcap'], '--topics', '/joint_states',
+                             '--min-subscribers', '/tip_wrench=1'))
+    assert rc == 2 and '/tip_wrench not played' in err, err

@@ -100,3 +100,33 @@ def test_the_check_runs_once_however_many_threads_ask(monkeypatch):
         t.join()
     jitcache.ensure_fresh_cache()
     assert calls == [jitcache.KERNELS_DIR]
+
+
+WARM_UP_COVERAGE = """
+import importlib, pkgutil
+import invdyn_ros.core.kernels as kernels
+from invdyn_ros.live.feedforward import warm_up_model
+from numba.core.registry import CPUDispatcher
+warm_up_model().warm_up()
+for info in pkgutil.iter_modules(kernels.__path__):
+    module = importlib.import_module(f'{kernels.__name__}.{info.name}')
+    for name, obj in vars(module).items():
+        if (isinstance(obj, CPUDispatcher) and obj.__module__ == module.__name__
+                and not name.startswith('_') and not obj.signatures):
+            print(f'{info.name}.{name}')
+"""
+ONLY_IN_THE_CALLBACK = {'momentum.observer_into', 'wrench.wrench_into'}
+"""Kernels that only the node's compiled callback calls: its build compiles them. (numba 0.61
+also lists a kernel that another one calls once it compiled that one; 0.68 does not.)"""
+
+
+def test_warm_up_loads_every_public_kernel():
+    """
+    ``RobotModel.warm_up`` (run by ``make venv`` through ``native_build``) loads every kernel.
+
+    In a process of its own, so that no other test has called a kernel first; a kernel added
+    without a call in ``warm_up`` would compile on a user's first call instead.
+    """
+    run = subprocess.run([sys.executable, '-c', WARM_UP_COVERAGE], capture_output=True,
+                         text=True, timeout=900, check=True)
+    assert set(run.stdout.split()) <= ONLY_IN_THE_CALLBACK, run.stdout
