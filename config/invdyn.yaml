@@ -21,6 +21,12 @@
     # node does not start). false: it is replaced by the nearest valid inertia, with a warning
     # naming the link (logged once, and listed in /diagnostics).
     strict_inertia: true
+    # Which later descriptions may replace the model: any | same_joints (same joint names,
+    # types and order: a new tool, payload or inertia) | first (the first model stays).
+    description_updates: same_joints
+    # Torques over a joint's URDF <limit effort>: off | warn (counted in /diagnostics, logged)
+    # | clamp (also saturated at the limit).
+    effort_limits: warn
 
     # Order of the torques in feedforward_torques and in the effort commands. Every name must
     # be a model joint; left out, the model order.
@@ -62,6 +68,9 @@
     # runtime: the new file is applied off the torque path, a bad one refused (the old stays).
     model_parameters_file: ""
     # model_parameters_file: /path/to/robot_params.yaml
+    # Directories (absolute) the file must lie in, links resolved; unset = any. Read-only.
+    # Whatever this says, only a regular file of at most 1 MiB is read.
+    # model_parameters_dirs: [/opt/robot/params]
     # true: also read friction from the URDF's <dynamics damping friction> and armature from
     # Drake's rotor tags (many URDFs carry simulation values there); the file overrides them.
     use_urdf_dynamics: false

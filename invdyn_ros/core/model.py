@@ -135,7 +135,8 @@ class RobotModel(VelocityTerms):
                  G_unloaded: Optional[ArrayLike] = None, parameters: Optional[Parameters] = None,
                  joint_terms_: Optional[np.ndarray] = None,
                  link_inertials: Optional[Mapping[str, Optional[Part]]] = None,
-                 warnings: Sequence[str] = ()) -> None:
+                 warnings: Sequence[str] = (),
+                 effort_limits: Optional[ArrayLike] = None) -> None:
         self._robot_name = str(robot_name)
         self._joint_names = tuple(joint_names)
         self._base_link = base_link
@@ -157,12 +158,15 @@ class RobotModel(VelocityTerms):
         # never calls those kernels.
         self._jt = joint_terms_
         self._warnings = tuple(str(w) for w in warnings)
+        n = len(self._joint_names)
+        limits = np.full(n, np.inf) if effort_limits is None else np.array(
+            effort_limits, dtype=float).reshape(n)
+        self._effort_limits = _frozen(np.where(limits > 0.0, limits, np.inf))
         # Before the first kernel loads: drop cached kernels compiled from older sources.
         ensure_fresh_cache()
         # Kernel arguments stay writeable (they are private and never written): numba compiles a
         # separate specialisation for read-only arrays, and the callers' arrays are writeable.
         self._fb = pack_bodies(G=self._G, **self._parts)
-        n = len(self._joint_names)
         self._shape = (n,)
         self._zeros = np.zeros(n)
         self._no_wrench = np.zeros(6)
@@ -256,7 +260,8 @@ class RobotModel(VelocityTerms):
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             G_unloaded=self._G_unloaded, payload=(mass, _frozen(c), _frozen(I_com)),
             parameters=self._parameters, joint_terms_=self._jt,
-            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+            link_inertials=self._link_inertials, warnings=self._warnings,
+            effort_limits=self._effort_limits, **self._parts)
 
     def with_parameters(self, params: Parameters) -> 'RobotModel':
         """
@@ -289,7 +294,8 @@ class RobotModel(VelocityTerms):
             base_link=self._base_link, tip_link=self._tip_link, gravity=self._gravity,
             body_joints=self._body_joints, link_frames=self._link_frames, G=G,
             parameters=params, joint_terms_=None if unused else _frozen(jt),
-            link_inertials=self._link_inertials, warnings=self._warnings, **self._parts)
+            link_inertials=self._link_inertials, warnings=self._warnings,
+            effort_limits=self._effort_limits, **self._parts)
         if self._payload is None:
             return model
         mass, com, I_com = self._payload
@@ -398,6 +404,11 @@ class RobotModel(VelocityTerms):
         if self._jt is None:
             return _frozen(self._zeros)
         return _frozen(self._jt[:, ARMATURE])
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Return each joint's URDF ``<limit effort>`` [N m | N] (n,), inf where none (or 0)."""
+        return self._effort_limits
 
     @property
     def warnings(self) -> Tuple[str, ...]:
@@ -690,6 +701,8 @@ class RobotModel(VelocityTerms):
         self.inverse_dynamics(big, big, big)
         self.mass_matrix(q)
         self.mass_matrix(Q)
+        self.regressor(q, q, q)
+        self.regressor(Q, Q, Q)
         jt = np.zeros((self.nq, N_TERMS))
         joint_terms.add_one(jt, q, q, np.zeros(self._shape))
         joint_terms.add_many(jt, Q, Q, np.zeros(Q.shape))

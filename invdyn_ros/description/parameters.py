@@ -24,9 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
+import re
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia, psd_tolerance
+from invdyn_ros.description.safe_file import read_bounded
 from invdyn_ros.errors import InertiaError, ParametersError
 import numpy as np
 
@@ -42,6 +44,22 @@ _FRICTION = ('coulomb', 'viscous', 'offset', 'velocity_scale')
 _LINK = ('mass', 'com', 'inertia')
 
 
+_MARK = re.compile(r'^invdyn_model_parameters[ \t]*:', re.M)
+"""The top-level key that makes a file a model-parameters file, at the start of a line."""
+
+
+def _parameters_text(data: bytes, where: str) -> str:
+    """Return ``data`` as text if it is a parameters file; refuse it quoting nothing of it."""
+    try:
+        text = data.decode('utf-8-sig')
+    except UnicodeDecodeError:
+        raise ParametersError(f'{where}: refused: not UTF-8 text') from None
+    if not _MARK.search(text):
+        raise ParametersError(f'{where}: refused: not a model-parameters file (no top-level '
+                              f'invdyn_model_parameters: {FORMAT_VERSION} line)')
+    return text
+
+
 @dataclass(frozen=True)
 class Friction:
     """τ_f(v) = coulomb·tanh(v / velocity_scale) + viscous·v + offset, in N m (or N)."""
@@ -53,8 +71,10 @@ class Friction:
 
     def torque(self, v: Union[float, np.ndarray]) -> Union[float, np.ndarray]:
         """Return τ_f at joint velocity ``v`` [rad/s | m/s]."""
-        return (self.coulomb * np.tanh(np.asarray(v) / self.velocity_scale)
-                + self.viscous * np.asarray(v) + self.offset)
+        speed = np.asarray(v, dtype=float)
+        tau: Union[float, np.ndarray] = (self.coulomb * np.tanh(speed / self.velocity_scale)
+                                         + self.viscous * speed + self.offset)
+        return tau
 
 
 @dataclass(frozen=True)
@@ -90,18 +110,31 @@ class ModelParameters:
     """Where the values came from (a path, or 'URDF <dynamics>'), for messages and diagnostics."""
 
     @classmethod
-    def from_yaml(cls, path: Union[str, Path]) -> ModelParameters:
-        """Read and check a parameters file; raise ParametersError naming file, item and field."""
+    def from_yaml(cls, path: Union[str, Path],
+                  allowed_dirs: Sequence[Union[str, Path]] = ()) -> ModelParameters:
+        """
+        Read and check a parameters file; raise ParametersError naming file, item and field.
+
+        The path is untrusted (a parameter any graph participant may set): it is read as
+        :func:`~invdyn_ros.description.safe_file.read_bounded` reads (a regular file of at most
+        1 MiB, inside ``allowed_dirs`` when given), and a file without a top-level
+        ``invdyn_model_parameters:`` line is refused before it is parsed, quoting nothing of it:
+        only a file that says it is one has its keys and items named in errors.
+        """
         import yaml
         where = str(path)
-        try:
-            text = Path(path).read_text(encoding='utf-8')
-        except (OSError, UnicodeDecodeError) as err:
-            raise ParametersError(f'{where}: cannot read: {err}') from None
+        text = _parameters_text(read_bounded(path, allowed_dirs), where)
         try:
             data = yaml.safe_load(text)
-        except yaml.YAMLError as err:
-            raise ParametersError(f'{where}: not valid YAML: {err}') from None
+        except yaml.YAMLError as err:   # its text shows the file's lines: say where, not what
+            mark = getattr(err, 'problem_mark', None)
+            at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+            problem = getattr(err, 'problem', None)
+            raise ParametersError(f'{where}: not valid YAML{at}'
+                                  + (f': {problem}' if problem else '')) from None
+        if not isinstance(data, dict) or 'invdyn_model_parameters' not in data:
+            raise ParametersError(f'{where}: refused: not a model-parameters file (no top-level '
+                                  'invdyn_model_parameters key)')
         return cls.from_dict(data, where)
 
     @classmethod

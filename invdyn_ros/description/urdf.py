@@ -10,6 +10,7 @@ reported: each fix is one :class:`~invdyn_ros.errors.URDFWarning`, and the model
 (``warnings``).
 """
 import io
+import math
 import os
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Set, Tuple, TypeVar, Union
@@ -268,6 +269,12 @@ def _link_parts(link: Link, inertia: Optional[Array], T_body_link: Array) -> Opt
     return float(inertial.mass), T[:3, 3], rotated_inertia(inertia, T[:3, :3].T)
 
 
+def _effort(joint: Any) -> float:
+    """Return a joint's ``<limit effort>`` [N m | N], inf where it gives none or 0."""
+    effort = None if joint.limit is None else joint.limit.effort
+    return float(effort) if effort else math.inf
+
+
 def model_from_urdf_string(cls: Callable[..., Model], xml: Union[str, bytes],
                            base_link: Optional[str] = None, tip_link: Optional[str] = None,
                            gravity: Sequence[float] = (0.0, 0.0, -9.81),
@@ -342,7 +349,8 @@ def model_from_urdf_string(cls: Callable[..., Model], xml: Union[str, bytes],
         jtype=[MOVABLE[b['joint'].type] for b in bodies], src=src, mul=mul, off=off,
         axis=[b['axis'] for b in bodies], R_home=[b['M'][:3, :3] for b in bodies],
         p_home=[b['M'][:3, 3] for b in bodies], G=G, link_frames=link_frames,
-        link_inertials=link_inertials, warnings=tuple(notes))
+        link_inertials=link_inertials, warnings=tuple(notes),
+        effort_limits=[_effort(bodies[index[name]]['joint']) for name in actuated])
     for note in notes:
         warnings.warn(note, URDFWarning, stacklevel=stacklevel)
     return model

@@ -12,11 +12,13 @@ wrenches are (m [N m], f [N]).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import threading
 from typing import Any, Callable, Dict, FrozenSet, List, Optional, Tuple, TYPE_CHECKING, Union
 
 from invdyn_ros.errors import ParametersError
 from invdyn_ros.live import cdr
 from invdyn_ros.live import terms as terms_mod
+from invdyn_ros.live.effort_limits import EffortLimits
 from invdyn_ros.live.joint_map import JointMap, listed
 from invdyn_ros.live.settings import Settings
 import numpy as np
@@ -87,6 +89,8 @@ class Config:
     """What the published torque sums (feedforward_terms), prepared for ``model``."""
     file_parameters: Optional[ModelParameters] = None
     """The model_parameters_file as read (None: no file); reused until the file is set again."""
+    limits: Optional[EffortLimits] = None
+    """The URDF's effort limits as effort_limits asks (None: off, or the URDF gives none)."""
 
     @property
     def index(self) -> Dict[str, int]:
@@ -106,6 +110,75 @@ def model_arguments(settings: Settings) -> Tuple[str, Dict[str, Any]]:
 
 PARAMETERS_FILE = 'model_parameters_file'
 """How :func:`load`'s reasons start when the parameters file is the culprit."""
+FILE_READ_TIMEOUT = 2.0
+"""Seconds :func:`read_parameters_file` waits for a read (a hung network file system)."""
+_reading = threading.Lock()
+"""Held while a read runs: one that never returns blocks no more than one thread."""
+
+
+JOINT_TYPES = ('revolute', 'prismatic')
+"""The names of RobotModel's joint types (``bodies.jtype`` 0 and 1)."""
+
+
+def joint_kinds(model: RobotModel) -> Tuple[Tuple[str, str], ...]:
+    """Return (name, 'revolute' | 'prismatic') of each joint of q, in the model's order."""
+    kinds = dict(zip(model.body_joints, model.bodies.jtype))
+    return tuple((name, JOINT_TYPES[int(kinds[name])]) for name in model.joint_names)
+
+
+def update_problem(policy: str, running: RobotModel, new: RobotModel) -> str:
+    """
+    Return why ``new`` may not replace ``running`` under ``description_updates``, or ''.
+
+    ``same_joints`` accepts a model whose joints of q have the same names, types and order
+    (another tool, payload, inertia or link length); ``first`` accepts none; ``any`` all.
+    """
+    if policy == 'any':
+        return ''
+    if policy == 'first':
+        return "description_updates is 'first': the first model stays for the node's life"
+    old, now = joint_kinds(running), joint_kinds(new)
+    if old == now:
+        return ''
+    if len(old) != len(now):
+        diff = f'it has {len(now)} joints, the running model {len(old)}'
+    else:
+        k = next(i for i, (a, b) in enumerate(zip(old, now)) if a != b)
+        diff = (f'its joint {k + 1} is {now[k][0]!r} ({now[k][1]}), the running '
+                f"model's {old[k][0]!r} ({old[k][1]})")
+    return f"description_updates is 'same_joints': {diff}"
+
+
+def read_parameters_file(settings: Settings) -> Union[ModelParameters, str]:
+    """
+    Read ``settings.model_parameters_file`` on a thread of its own; answer it or the refusal.
+
+    The caller (a parameter service, a topic callback) waits at most FILE_READ_TIMEOUT; a read
+    still running then is refused, and so is every read until it returns. What is read is
+    bounded as :meth:`ModelParameters.from_yaml` says (1 MiB, regular files only).
+    """
+    from invdyn_ros.description.parameters import ModelParameters
+    path = settings.model_parameters_file
+    if not _reading.acquire(blocking=False):
+        return f'{PARAMETERS_FILE}: {path}: refused: an earlier read has not returned yet'
+    answer: List[Union[ModelParameters, str]] = []
+
+    def read() -> None:
+        try:
+            answer.append(ModelParameters.from_yaml(path, settings.model_parameters_dirs))
+        except ValueError as err:   # ParametersError names the path and the rule broken
+            answer.append(f'{PARAMETERS_FILE}: {err}')
+        except Exception as err:  # noqa: B902 - e.g. RecursionError on nesting; quote nothing
+            answer.append(f'{PARAMETERS_FILE}: {path}: {type(err).__name__} while reading it')
+        finally:
+            _reading.release()
+    worker = threading.Thread(target=read, name='invdyn_file_read', daemon=True)
+    worker.start()
+    worker.join(FILE_READ_TIMEOUT)
+    if not answer:
+        return (f'{PARAMETERS_FILE}: {path}: refused: not read within '
+                f'{FILE_READ_TIMEOUT:g} s')
+    return answer[0]
 
 
 def with_file(base_model: RobotModel, params: ModelParameters) -> RobotModel:
@@ -132,7 +205,7 @@ def _file_model(settings: Settings, base_model: RobotModel, known: Optional[Mode
         return base_model, None
     if known is None or known.source != path:
         from invdyn_ros.description.parameters import ModelParameters
-        known = ModelParameters.from_yaml(path)
+        known = ModelParameters.from_yaml(path, settings.model_parameters_dirs)
     return with_file(base_model, known), known
 
 
@@ -177,7 +250,8 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
                      torques=cdr.joint_state_template(joints), command=command,
                      held_a=np.zeros(n), held_w=np.zeros(6), w_scratch=np.zeros(6),
                      terms=terms_mod.prepare(model, settings.feedforward_terms),
-                     file_parameters=file_parameters)
+                     file_parameters=file_parameters,
+                     limits=EffortLimits.of(model, settings.effort_limits))
         # The first call of a kernel loads (or compiles) it: do it here, not on the first
         # message. Inside the try: a model whose numbers overflow is refused here.
         w0 = None if model.tip_link is None else np.zeros(6)
@@ -192,21 +266,26 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
     return cfg
 
 
-def warm_up() -> None:
+def warm_up_model() -> RobotModel:
     """
-    Load the compiled kernels now, so that the first real model is quick.
+    Return a one-joint model whose calls load (or compile) the kernels every model runs.
 
-    The model is built from its arrays (one revolute joint about z, unit inertia, a tip frame),
-    not from a URDF, so that the URDF reader is not loaded into the node.
+    It is built from its arrays (one revolute joint about z, unit inertia, a tip frame), not
+    from a URDF, so that the URDF reader is not loaded into the node.
     """
     from invdyn_ros.core.model import RobotModel
     eye4 = np.eye(4)
-    model = RobotModel(
+    return RobotModel(
         robot_name='warm_up', joint_names=['j'], base_link='base', tip_link='arm',
         gravity=(0.0, 0.0, -9.81), body_joints=['j'], parent=[-1], jtype=[0], src=[0],
         mul=[1.0], off=[0.0], axis=[np.array([0.0, 0.0, 1.0])], R_home=[np.eye(3)],
         p_home=[np.zeros(3)], G=np.eye(6)[None], link_frames={'base': (-1, eye4),
                                                               'arm': (0, eye4)})
+
+
+def warm_up() -> None:
+    """Load the kernels of the node's single-state calls now, so that the first model is quick."""
+    model = warm_up_model()
     zero = np.zeros(1)
     model.inverse_dynamics(zero, zero, zero, np.zeros(6))
     model.wrench_to_tip(zero, np.zeros(6), 'base')

@@ -15,6 +15,7 @@ from typing import Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia
 from invdyn_ros.errors import InertiaError
+from invdyn_ros.live.effort_limits import MODES as EFFORT_LIMIT_MODES
 from invdyn_ros.live.terms import FRICTION_VELOCITIES, TERMS, terms_problem
 import numpy as np
 
@@ -26,6 +27,8 @@ MAX_PAYLOAD_COM = 10.0
 """Largest |component| of the payload CoM [m] from the tip_link origin."""
 MAX_PAYLOAD_INERTIA = 1e6
 """Largest |component| of the payload inertia [kg m²]."""
+DESCRIPTION_UPDATES = ('any', 'same_joints', 'first')
+"""description_updates' values: which later robot descriptions replace the running model."""
 FEEDFORWARD_STATES = ('measured', 'desired')
 """feedforward_state's values: τ at the joint state's (q, v) or at the trajectory's (q_d, v_d)."""
 
@@ -65,6 +68,12 @@ class Settings:
     managed: bool = False
     model_parameters_file: str = ''
     """Path of a model-parameters file ('' = none)."""
+    model_parameters_dirs: Tuple[str, ...] = ()
+    """Absolute directories a model_parameters_file must lie in (links resolved); () = any."""
+    description_updates: str = 'same_joints'
+    """Which later descriptions replace the model: any, same_joints or first."""
+    effort_limits: str = 'warn'
+    """What answers over a joint's URDF effort limit get: off, warn or clamp."""
     use_urdf_dynamics: bool = False
     friction_velocity: str = 'measured'
     feedforward_terms: Tuple[str, ...] = TERMS
@@ -83,7 +92,8 @@ class Spec(NamedTuple):
 
 _TIMEOUT = (0.0, MAX_TIMEOUT)
 
-# `joints` has no default value: unset means the model's order.
+# `joints` and `model_parameters_dirs` have no default value (rcl parses no empty list):
+# unset means the model's order, and any directory.
 PARAMETERS: Dict[str, Spec] = {
     'robot_description': Spec(
         '', 'string',
@@ -94,6 +104,20 @@ PARAMETERS: Dict[str, Spec] = {
         '', 'string',
         'Link whose frame is the fixed base: gravity is expressed in it and only the subtree '
         'below it is modelled. Empty: the URDF root link.'),
+    'description_updates': Spec(
+        'same_joints', 'string',
+        'Which later robot descriptions (topic or parameter) replace the running model: any; '
+        'same_joints (the default): only one with the same joint names, types and order (a new '
+        'tool, payload or inertia), others refused; first: none, the first model stays for the '
+        "node's life, as ros2_control's controller manager does. Read at start only.",
+        constraints=' or '.join(DESCRIPTION_UPDATES)),
+    'effort_limits': Spec(
+        'warn', 'string',
+        "Published torques against each joint's URDF <limit effort> (none or 0: no limit): "
+        'off; warn (the default): answers over a limit are counted per joint in /diagnostics '
+        '(WARN) and logged at most once a second; clamp: also saturated at the limit. Read at '
+        'start only.',
+        constraints=' or '.join(EFFORT_LIMIT_MODES)),
     'strict_inertia': Spec(
         True, 'bool',
         'true: a URDF inertia that is not positive semi-definite beyond rounding is refused. '
@@ -181,6 +205,13 @@ PARAMETERS: Dict[str, Spec] = {
         'and link inertials, applied to the model. Empty: none. A new value (or the same one '
         'set again) is read and applied off the torque path; a file that does not load is '
         'refused and the running model stays.'),
+    'model_parameters_dirs': Spec(
+        None, 'string_array',
+        'Directories (absolute paths) a model_parameters_file must lie in, symbolic links '
+        'resolved; unset: any. Read at start only, so that whoever may set parameters cannot '
+        'widen it. Whatever the setting, only a regular file of at most 1 MiB that has a '
+        'top-level invdyn_model_parameters line is read, and a refusal quotes nothing of it.',
+        constraints='absolute paths'),
     'use_urdf_dynamics': Spec(
         False, 'bool',
         'true: take joint friction from the URDF <dynamics damping friction> and armature from '
@@ -381,6 +412,17 @@ def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
     path = values.get('model_parameters_file', '')
     if not isinstance(path, str):
         return f'model_parameters_file must be a path (a string), got {path!r}'
+    updates = values.get('description_updates', DEFAULTS['description_updates'])
+    if updates not in DESCRIPTION_UPDATES:
+        return (f'description_updates must be {" or ".join(DESCRIPTION_UPDATES)}, '
+                f'got {updates!r}')
+    limits = values.get('effort_limits', DEFAULTS['effort_limits'])
+    if limits not in EFFORT_LIMIT_MODES:
+        return f'effort_limits must be {" or ".join(EFFORT_LIMIT_MODES)}, got {limits!r}'
+    dirs = tuple(values.get('model_parameters_dirs') or ())
+    relative = [d for d in dirs if not (isinstance(d, str) and d.startswith('/'))]
+    if relative:
+        return f'model_parameters_dirs must be absolute paths, got {relative!r}'
     urdf_dynamics = values.get('use_urdf_dynamics', False)
     if not isinstance(urdf_dynamics, bool):
         return f'use_urdf_dynamics must be true or false, got {urdf_dynamics!r}'
@@ -392,5 +434,7 @@ def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
     problem = terms_problem(terms)
     if problem:
         return f'feedforward_terms: {problem}'
-    return {'model_parameters_file': path, 'use_urdf_dynamics': urdf_dynamics,
+    return {'model_parameters_file': path, 'model_parameters_dirs': dirs,
+            'description_updates': updates, 'effort_limits': limits,
+            'use_urdf_dynamics': urdf_dynamics,
             'friction_velocity': velocity, 'feedforward_terms': tuple(terms)}

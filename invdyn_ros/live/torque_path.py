@@ -131,6 +131,8 @@ class TorquePath:
         except DynamicsError as err:
             self.reject('joint_states', 'overflow', str(err))
             return
+        if cfg.limits is not None:
+            cfg.limits.apply(tau)
         out = cfg.torques
         tau.take(cfg.out_index, out=out.values)
         command = None

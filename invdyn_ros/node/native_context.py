@@ -89,6 +89,9 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         k.X_OUTIDX: _address(keep['outidx']), k.X_NOUT: len(cfg.joints),
         k.X_OUT: _address(keep['out']),
         k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0,
+        k.X_ELIM: 0 if cfg.limits is None else _address(cfg.limits.limit),
+        k.X_ECLAMP: int(cfg.limits is not None and cfg.limits.clamp),
+        k.X_ECOUNT: 0 if cfg.limits is None else _address(cfg.limits.exceeded),
     }
     for name, word in (('inpos', k.X_INPOS), ('invel', k.X_INVEL), ('q', k.X_Q),
                        ('v', k.X_V), ('tau', k.X_TAU), ('azero', k.X_AZERO),

@@ -56,7 +56,11 @@ import numpy as np
  X_NREC, X_REC, X_HOLDQ, X_HOLDV, X_HOLDT,
  # the other inputs (desired_accelerations, tip_wrench, gravity): taken into the ring, tagged
  R_TAGS, H_IN1, H_IN2, H_IN3, C_QUEUED,
- TABLE_SIZE) = range(138)
+ # rmw's received_timestamp of each ring slot's message, read from the take's message info
+ R_RECEIVED, H_INFO,
+ # effort limits (EffortLimits): the limits (0: off), clamp or count only, the per-joint counts
+ X_ELIM, X_ECLAMP, X_ECOUNT,
+ TABLE_SIZE) = range(143)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
@@ -201,6 +205,8 @@ def _answer(T, slot, now) -> bool:
     for k in range(n):
         if not np.isfinite(tau[k]):
             return False   # Python refuses it as an overflow
+    if T[X_ELIM] != _ZERO:
+        _limit_efforts(T, tau)
     nout = _n(T[X_NOUT])
     _publish_values(T, got, tau, carray(_i64(T[X_OUTIDX]), (nout,)), X_OUT, X_OUTBUF, X_OUTLEN,
                     X_OUTOFF, X_OUTMSG, H_PUB)
@@ -212,6 +218,20 @@ def _answer(T, slot, now) -> bool:
     if observe:
         _observe(T, got, q, v, tau_m)
     return True
+
+
+@njit(cache=True)
+def _limit_efforts(T, tau) -> None:
+    """EffortLimits.apply's rules on its arrays: count each |τ_j| over limit_j; clamp it."""
+    n = tau.shape[0]
+    limit = carray(_f64(T[X_ELIM]), (n,))
+    count = carray(_i64(T[X_ECOUNT]), (n,))
+    clamp = T[X_ECLAMP] != _ZERO
+    for k in range(n):
+        if abs(tau[k]) > limit[k]:
+            count[k] += 1
+            if clamp:
+                tau[k] = limit[k] if tau[k] > 0.0 else -limit[k]
 
 
 @njit(cache=True)
@@ -336,12 +356,15 @@ def _take_all(T) -> bool:
     Take every waiting message (the mutex held); answer whether Python has some to do.
 
     The other inputs first, each into the ring (Python applies them), then the joint states: a
-    joint state queues behind anything in the ring, so the torque path sees every topic in the
-    order the messages were taken, as one executor would run their callbacks.
+    joint state queues behind anything in the ring. Each slot keeps rmw's received time, and
+    Python applies the waiting messages in the order they arrived, not the order taken: a
+    state and the next state's acceleration, both waiting, are taken acceleration first.
     """
     wake = False
     cap = T[R_CAP]
     tags = carray(_u8(T[R_TAGS]), (_n(cap),))
+    received = carray(_i64(T[R_RECEIVED]), (_n(cap),))
+    info = carray(_i64(T[H_INFO]), (2,))    # source_timestamp, received_timestamp
     for tag in range(1, 4):
         sub = T[H_IN1 + tag - 1]
         if sub == _ZERO:
@@ -352,9 +375,10 @@ def _take_all(T) -> bool:
                 T[R_BLOCKED] = _ONE
                 return True
             slot = T[R_SLOTS] + (head % cap) * np.uint64(SLOT_BYTES)
-            if _call4(T[F_TAKE], sub, slot, _ZERO, _ZERO) != 0:
+            if _call4(T[F_TAKE], sub, slot, T[H_INFO], _ZERO) != 0:
                 break
             tags[head % cap] = tag
+            received[head % cap] = info[1]
             T[R_HEAD] = head + _ONE
             wake = True
     while True:
@@ -363,8 +387,9 @@ def _take_all(T) -> bool:
             T[R_BLOCKED] = np.uint64(1)   # left in rcl's queue until Python catches up
             break
         slot = T[R_SLOTS] + (head % cap) * np.uint64(SLOT_BYTES)
-        if _call4(T[F_TAKE], T[H_SUB], slot, _ZERO, _ZERO) != 0:
+        if _call4(T[F_TAKE], T[H_SUB], slot, T[H_INFO], _ZERO) != 0:
             break
+        received[head % cap] = info[1]
         now = _now(T)
         T[C_TAKEN] += np.uint64(1)
         T[C_LAST_NS] = now

@@ -41,6 +41,8 @@ ENV = 'INVDYN_HOT_PATH'
 KINDS = ('native', 'python')
 RING = 1024
 """Taken messages Python may fall behind by before the rest wait in rcl's queue."""
+REORDER_WINDOW = 64
+"""Waiting messages the hot thread compares to apply the earliest-received first."""
 SLOT_CAPACITY = 512
 """Initial bytes of a ring slot; rmw grows it for a longer message."""
 _NS = 1_000_000_000
@@ -80,6 +82,12 @@ class NativeJointStates:
                  inputs: Sequence[Input] = ()) -> None:
         self._rcl = rcl = rcl_ffi.bind()
         self._k = k = native_build.kernel(native_build.choose())
+        # The kernel's constants against the ctypes declarations, before anything is made.
+        layout = (ctypes.sizeof(rcl_ffi.SerializedMessage), rcl_ffi.RECEIVED_OFFSET)
+        if layout != (k.SLOT_BYTES, 8):
+            raise rcl_ffi.Unavailable(f'rcutils_uint8_array_t of {layout[0]} bytes and '
+                                      f'received_timestamp at byte {layout[1]}: the callback '
+                                      f'reads {k.SLOT_BYTES} and 8')
         self._node, self._path, self.hot_lock = node, path, hot_lock
         self._logger = node.get_logger()
         self._table = T = np.zeros(k.TABLE_SIZE, np.uint64)
@@ -99,6 +107,10 @@ class NativeJointStates:
         self._objects: Tuple[Any, ...] = ()
         self._keep: Dict[str, Any] = {}
         self._tags = np.zeros(RING, np.uint8)
+        self._received = np.zeros(RING, np.int64)
+        # rmw writes a whole rmw_message_info_t here: room to spare for a larger one.
+        self._info = ctypes.create_string_buffer(4 * ctypes.sizeof(rcl_ffi.MessageInfo))
+        self._slot_swap = rcl_ffi.SerializedMessage()
         self._sub = self._subscribe(JointState, 'joint_states', qos)
         # The other inputs through the same ring, so that Python applies every topic in the
         # order its messages were taken (an acceleration sent before a state is used for it).
@@ -116,7 +128,9 @@ class NativeJointStates:
                             (k.H_MUTEX, _address(self._mutex)), (k.H_EVENTFD, self._efd),
                             (k.H_TIMESPEC, _address(self._timespec)),
                             (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING),
-                            (k.R_TAGS, _address(self._tags))):
+                            (k.R_TAGS, _address(self._tags)),
+                            (k.R_RECEIVED, _address(self._received)),
+                            (k.H_INFO, ctypes.addressof(self._info))):
             T[word] = value
         for word, (sub, _) in zip((k.H_IN1, k.H_IN2, k.H_IN3), self._inputs):
             T[word] = sub.pointer
@@ -217,6 +231,7 @@ class NativeJointStates:
                 if head == tail:
                     T[k.R_BLOCKED] = 0
                     return
+                self._earliest_first(tail, head)
                 slot = self._slots[tail % cap]
                 buf = ctypes.string_at(slot.buffer, slot.buffer_length)
                 tag = int(self._tags[tail % cap])
@@ -234,6 +249,38 @@ class NativeJointStates:
                     # calls it again only for a new one: leaving the mutex takes them now.
                     T[k.R_BLOCKED] = 0
                     T[k.R_PENDING] = 1
+
+    def _earliest_first(self, tail: int, head: int) -> None:
+        """
+        Move the earliest-received topic's next message to the ring's ``tail`` (mutex held).
+
+        The callback takes the other inputs before the joint states, so of a state and the next
+        state's acceleration, both waiting, the acceleration is taken first; applying them as
+        taken would answer the state with an acceleration that arrived after it. Only each
+        topic's first waiting message competes, so a topic keeps the order rcl gave (a
+        retransmission stamped late cannot reorder it); ties, and an rmw that leaves the time 0,
+        keep the order taken; the first REORDER_WINDOW waiting messages are looked at, so a
+        backlog costs no more per message. Only slots Python has not begun are moved; the
+        callback only appends at ``head``.
+        """
+        count = min(head - tail, REORDER_WINDOW)
+        if count < 2:
+            return
+        ring = (tail + np.arange(count)) % RING
+        heads = np.sort(np.unique(self._tags[ring], return_index=True)[1])
+        if heads.size < 2:
+            return
+        first = int(heads[np.argmin(self._received[ring[heads]])])
+        for i in range(first, 0, -1):   # adjacent swaps keep the others' order
+            self._swap(int(ring[i]), int(ring[i - 1]))
+
+    def _swap(self, i: int, j: int) -> None:
+        size, slots, temp = ctypes.sizeof(rcl_ffi.SerializedMessage), self._slots, self._slot_swap
+        ctypes.memmove(ctypes.byref(temp), ctypes.byref(slots[i]), size)
+        ctypes.memmove(ctypes.byref(slots[i]), ctypes.byref(slots[j]), size)
+        ctypes.memmove(ctypes.byref(slots[j]), ctypes.byref(temp), size)
+        for array in (self._tags, self._received):
+            array[i], array[j] = array[j], array[i]
 
     # ------------------------------------------------------------------ the fast context
     def sync(self) -> None:

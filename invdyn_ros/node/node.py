@@ -13,12 +13,13 @@ is parsed in a child process (:mod:`invdyn_ros.live.builder`), so a build never 
 import dataclasses
 import functools
 import gc
+import hashlib
 import sys
 import threading
 import time
-from typing import Callable, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
-from diagnostic_msgs.msg import DiagnosticArray, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import observer_path
@@ -47,6 +48,8 @@ from trajectory_msgs.msg import JointTrajectory
 NODE_NAME = 'inverse_dynamics'
 WARN_PERIOD = 1.0
 """Seconds between two warnings about the same kind of refused message."""
+REFUSALS_KEPT = 16
+"""Refused descriptions remembered (by digest) so that their repetition is not built again."""
 DIAGNOSTICS_PERIOD = 1.0
 """Seconds between two /diagnostics messages."""
 STREAM_DEPTH = 100
@@ -99,7 +102,8 @@ class InverseDynamicsNode(Node):
         if self._follows_topic:
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self.create_subscription(String, 'robot_description', self._on_description, latched)
+            self._description_sub = self.create_subscription(
+                String, 'robot_description', self._on_description, latched)
             self.get_logger().info('robot_description parameter empty: waiting for the '
                                    'robot_description topic')
         self._start()
@@ -116,6 +120,14 @@ class InverseDynamicsNode(Node):
             raise StartupError(f'bad parameter: {settings}')
         self._settings = settings
         self._pending = None
+        self._update_refused = ''
+        """The last reason description_updates refused a description for ('' = none)."""
+        self._limits_seen: Tuple[Any, int] = (None, 0)
+        """(EffortLimits, its count) at the last diagnostics."""
+        self._installed: Optional[Tuple[str, Any]] = None
+        """(robot_description, base model) last installed, kept for description_updates."""
+        self._refusals: Dict[bytes, Tuple[str, str, str]] = {}
+        """Recently refused descriptions by sha256: a flood of one is not built again."""
         try:
             self.hot_path = native_path.choose()
         except ValueError as err:
@@ -142,7 +154,7 @@ class InverseDynamicsNode(Node):
             feedforward.warm_up()
         self._check_context()
         if settings.robot_description:
-            cfg = self._load(settings)
+            cfg, _, _ = self._update(settings.robot_description, lambda: self._load(settings))
             self._check_context()
             if isinstance(cfg, str):
                 if cfg.startswith(feedforward.PARAMETERS_FILE):
@@ -150,13 +162,18 @@ class InverseDynamicsNode(Node):
                 raise StartupError(f'robot_description parameter does not load: {cfg}')
             self._install(cfg, 'the robot_description parameter')
         elif settings.model_parameters_file:
-            problem = _file_problem(settings.model_parameters_file)
-            if problem:  # the robot and joint checks wait for the model
+            problem = feedforward.read_parameters_file(settings)
+            if isinstance(problem, str):  # the robot and joint checks wait for the model
                 raise StartupError(f'{problem}; the node does not start')
 
     def _load(self, settings: settings_mod.Settings, base_model=None,
               file_parameters=None) -> Union[Config, str]:
         """Build a configuration (feedforward.load) and check the observer settings on it."""
+        path = settings.model_parameters_file
+        if path and (file_parameters is None or file_parameters.source != path):
+            file_parameters = feedforward.read_parameters_file(settings)   # not on this thread
+            if isinstance(file_parameters, str):
+                return file_parameters
         cfg = feedforward.load(settings, base_model, build=self._builder,
                                file_parameters=file_parameters)
         if isinstance(cfg, str) or not settings.observer_enabled:
@@ -282,12 +299,15 @@ class InverseDynamicsNode(Node):
     def _install(self, cfg: Config, source: str) -> None:
         old = self.path.config
         self.path.install(cfg)  # one reference: the torque path sees the old or the new, whole
+        self._installed = (cfg.settings.robot_description, cfg.base_model)
+        self._refusals.clear()   # they were refusals against the model now replaced
         with self.hot_lock:
             self._sync()
         if self._freeze_gc:
             gc.freeze()
+        digest = hashlib.sha256(cfg.settings.robot_description.encode()).hexdigest()[:16]
         self.get_logger().info(f'model from {source}: {cfg.model.summary()}; output joints '
-                               f'{", ".join(cfg.joints)}')
+                               f'{", ".join(cfg.joints)}; robot_description sha256 {digest}…')
         # What the loader fixed up in the URDF, once per loaded description (not per payload).
         if old is None or old.base_model is not cfg.base_model:
             for text in cfg.base_model.warnings:
@@ -311,8 +331,12 @@ class InverseDynamicsNode(Node):
         if suppressed is None or not self.context.ok():  # shutting down: builds were stopped
             return
         more = f' ({suppressed} more since the last warning)' if suppressed else ''
-        log = self.get_logger().error if error else self.get_logger().warning
-        log(f'refused a {topic} message ({key}): {detail}{more}')
+        text = f'refused a {topic} message ({key}): {detail}{more}'
+        # One call site per severity: rclpy's logger raises when one site changes it.
+        if error:
+            self.get_logger().error(text)
+        else:
+            self.get_logger().warning(text)
 
     # ------------------------------------------------------------------ model reloads (worker)
     def _on_description(self, msg: String) -> None:
@@ -323,13 +347,89 @@ class InverseDynamicsNode(Node):
         cur = self.config
         if cur is not None and msg.data == cur.settings.robot_description:
             return
-        cfg = self._load(dataclasses.replace(self._settings, robot_description=msg.data),
-                         file_parameters=cur.file_parameters if cur else None)
+        source = f'the robot_description topic ({self._description_publishers()})'
+        cfg, culprit, key = self._update(msg.data, lambda: self._load(
+            dataclasses.replace(self._settings, robot_description=msg.data),
+            file_parameters=cur.file_parameters if cur else None))
         if isinstance(cfg, str):
             kept = 'the running model stays' if cur else 'still no model'
-            self._reject(_culprit(cfg), 'invalid', f'{cfg}; {kept}', error=True)
+            self._reject(culprit, key, f'{cfg}; from {source}; {kept}', error=True)
             return
-        self._install(cfg, 'the robot_description topic')
+        self._install(cfg, source)
+
+    def _update(self, xml: str, load: Callable[[], Union[Config, str]]
+                ) -> Tuple[Union[Config, str], str, str]:
+        """
+        Build a configuration for description ``xml`` if ``description_updates`` allows it.
+
+        The description is compared with the last one installed, also after a managed node's
+        cleanup dropped it: ``first`` refuses a new description before anything is built;
+        ``same_joints`` once its model shows its joints. Answer (the configuration or the
+        refusal, the topic or parameter a refusal is counted under, its reason key).
+        """
+        digest = hashlib.sha256(xml.encode()).digest()
+        known = self._refusals.get(digest)
+        if known is not None:   # refused already, and nothing changed since: not built again
+            return known
+        installed = self._installed
+        changes = installed is not None and xml != installed[0]
+        policy = self._settings.description_updates
+        if changes and policy == 'first':
+            refusal = feedforward.update_problem(policy, installed[1], installed[1])
+        else:
+            cfg = load()
+            if isinstance(cfg, str):
+                answer = (cfg, _culprit(cfg), 'invalid')
+                if answer[1] == 'robot_description':   # a file's refusal may be mended on disk
+                    self._remember(digest, answer)
+                return answer
+            refusal = (feedforward.update_problem(policy, installed[1], cfg.base_model)
+                       if changes else '')
+            if not refusal:
+                return cfg, '', ''
+        self._update_refused = refusal
+        self._remember(digest, (refusal, 'robot_description', 'not_allowed'))
+        return refusal, 'robot_description', 'not_allowed'
+
+    def _remember(self, digest: bytes, refusal: Tuple[str, str, str]) -> None:
+        """Keep a refusal (the last REFUSALS_KEPT) until the model or the settings change."""
+        if len(self._refusals) >= REFUSALS_KEPT:
+            self._refusals.pop(next(iter(self._refusals)))
+        self._refusals[digest] = refusal
+
+    def _effort_status(self, status) -> None:
+        """Add the effort-limit counts to ``status``; WARN and log when they grew since."""
+        cfg = self.config
+        status.values.append(KeyValue(key='effort limits', value=self._settings.effort_limits))
+        if cfg is None or cfg.limits is None:
+            return
+        over = cfg.limits.counts(cfg.model.joint_names)
+        status.values += [KeyValue(key=f'effort limit exceeded {name}', value=str(count))
+                          for name, count in over]
+        seen, before = self._limits_seen
+        total = sum(count for _, count in over)
+        self._limits_seen = (cfg.limits, total)
+        if total <= (before if seen is cfg.limits else 0):
+            return
+        text = ('effort limit exceeded (answers per joint' + (', clamped' if cfg.limits.clamp
+                                                              else '') + '): '
+                + ', '.join(f'{name} {count}' for name, count in over))
+        self.get_logger().warning(text)   # once per diagnostics period at most
+        if status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, text
+        elif status.level == DiagnosticStatus.WARN:
+            status.message = f'{status.message}; {text}'
+
+    def _description_publishers(self) -> str:
+        """Name the nodes publishing robot_description, from the graph (who sent it)."""
+        infos = self.get_publishers_info_by_topic(self._description_sub.topic_name)
+        # rmw names a node it has not learned yet _NODE_NAME_UNKNOWN_: say so plainly.
+        names = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos
+                        if not i.node_name.startswith('_NODE_NAME_UNKNOWN')})
+        unnamed = len(infos) - len(names)
+        if unnamed:
+            names.append(f'{unnamed} the graph does not name yet')
+        return 'published by ' + (', '.join(names) if names else 'a publisher gone already')
 
     def _on_set_parameters(self, changed: List[Parameter]) -> SetParametersResult:
         self._pending = None
@@ -364,16 +464,17 @@ class InverseDynamicsNode(Node):
             same = (cur is not None and cur.settings.robot_description == xml
                     and cur.settings.use_urdf_dynamics == settings.use_urdf_dynamics)
             known = cur.file_parameters if cur is not None and not reread else None
-            cfg = self._load(dataclasses.replace(settings, robot_description=xml),
-                             cur.base_model if same else None, file_parameters=known)
+            cfg, culprit, key = self._update(xml, lambda: self._load(
+                dataclasses.replace(settings, robot_description=xml),
+                cur.base_model if same else None, file_parameters=known))
             if isinstance(cfg, str):
                 kept = 'the running model stays' if cur else 'still no model'
-                self._reject(_culprit(cfg), 'invalid',
+                self._reject(culprit, key,
                              f'{cfg}; set through the parameter, refused; {kept}', error=True)
                 return SetParametersResult(successful=False, reason=cfg)
         elif reread and settings.model_parameters_file:
-            problem = _file_problem(settings.model_parameters_file)
-            if problem:
+            problem = feedforward.read_parameters_file(settings)
+            if isinstance(problem, str):
                 self._reject('model_parameters_file', 'invalid', f'{problem}; refused',
                              error=True)
                 return SetParametersResult(successful=False, reason=problem)
@@ -384,6 +485,7 @@ class InverseDynamicsNode(Node):
         pending, self._pending = self._pending, None
         if pending is None:
             return
+        self._refusals.clear()   # another setting may make a refused description load
         self._values, self._settings, cfg = pending
         if cfg is not None:
             self._install(cfg, 'a parameter change (' + ', '.join(p.name for p in changed)
@@ -435,6 +537,11 @@ class InverseDynamicsNode(Node):
         if native is not None:
             text = native.summary()
         status.values.append(KeyValue(key='hot path', value=text))
+        updates = self._settings.description_updates
+        if self._update_refused:
+            updates += f'; last refused: {self._update_refused}'
+        status.values.append(KeyValue(key='description updates', value=updates))
+        self._effort_status(status)
         diag = DiagnosticArray(status=[status])
         if self.observer is not None:
             diag.status.append(observer_status(name, self.observer.report(), self.config))
@@ -446,16 +553,6 @@ def _culprit(reason: str) -> str:
     """Return the topic/parameter a load's refusal is counted under (``<it>/invalid``)."""
     return ('model_parameters_file' if reason.startswith(feedforward.PARAMETERS_FILE)
             else 'robot_description')
-
-
-def _file_problem(path: str) -> str:
-    """Read a model-parameters file without a model; return why it is refused, or ''."""
-    from invdyn_ros.description.parameters import ModelParameters
-    try:
-        ModelParameters.from_yaml(path)
-    except ValueError as err:
-        return f'{feedforward.PARAMETERS_FILE}: {err}'
-    return ''
 
 
 def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:

@@ -14,7 +14,7 @@ import ctypes
 from pathlib import Path
 from typing import Dict, Optional
 
-__all__ = ['Rcl', 'SerializedMessage', 'Unavailable', 'bind']
+__all__ = ['MessageInfo', 'Rcl', 'SerializedMessage', 'Unavailable', 'bind']
 
 
 class Unavailable(RuntimeError):
@@ -33,6 +33,25 @@ class SerializedMessage(ctypes.Structure):
 
     _fields_ = [('buffer', ctypes.c_void_p), ('buffer_length', ctypes.c_size_t),
                 ('buffer_capacity', ctypes.c_size_t), ('allocator', Allocator)]
+
+
+class Gid(ctypes.Structure):
+    """rmw_gid_t since Iron: the implementation's name and RMW_GID_STORAGE_SIZE (16) bytes."""
+
+    _fields_ = [('implementation_identifier', ctypes.c_char_p), ('data', ctypes.c_uint8 * 16)]
+
+
+class MessageInfo(ctypes.Structure):
+    """rmw_message_info_t: what rmw says of a taken message (times in ns of rmw's clock)."""
+
+    _fields_ = [('source_timestamp', ctypes.c_int64), ('received_timestamp', ctypes.c_int64),
+                ('publication_sequence_number', ctypes.c_uint64),
+                ('reception_sequence_number', ctypes.c_uint64), ('publisher_gid', Gid),
+                ('from_intra_process', ctypes.c_bool)]
+
+
+RECEIVED_OFFSET = MessageInfo.received_timestamp.offset
+"""Byte offset of received_timestamp in rmw_message_info_t (the compiled callback reads it)."""
 
 
 def _loaded_libraries() -> Dict[str, str]:

@@ -128,7 +128,7 @@ def test_urdf_dynamics_only_when_asked_and_the_file_overrides(tmp_path, capsys, 
      '{velocity_scale: 0}\n', 'joints.joint2.friction.velocity_scale: must be > 0'),
     ('invdyn_model_parameters: 1\nrobot: arm7\njoints:\n  joint2: {damping: 1}\n',
      'joints.joint2: unknown key damping'),
-    ('robot: arm7\n', 'invdyn_model_parameters must be 1'),
+    ('robot: arm7\n', 'not a model-parameters file'),
 ])
 def test_bad_parameters_file_exits_2_naming_it(tmp_path, capsys, arm, traj, content, message):
     """A bad file is refused before any bag is read: exit 2, the file and the field named."""
@@ -231,3 +231,12 @@ def test_link_inertials_of_the_file_replace_the_urdfs(tmp_path, capsys, arm, tra
     rc, report, err = run_json(capsys, tmp_path / 'bag', '--model-params', params)
     assert rc == 0, err
     assert max(report['max_abs_error']) < 1e-9, report['max_abs_error']
+
+
+@pytest.mark.parametrize('path, message', [('/dev/zero', 'not a regular file'),
+                                           ('/proc/self/environ', 'a kernel pseudo-file')])
+def test_model_params_read_with_the_node_bounds(tmp_path, capsys, arm, traj, path, message):
+    """--model-params is read as the node reads model_parameters_file: no device, no /proc."""
+    make_bag(tmp_path / 'bag', arm, traj, xml=ARM)
+    rc, report, err = run_json(capsys, tmp_path / 'bag', '--model-params', path)
+    assert rc == 2 and report is None and f'{path}: refused: {message}' in err, err

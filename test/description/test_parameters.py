@@ -105,11 +105,14 @@ def test_unreadable_and_not_yaml(tmp_path):
     with pytest.raises(ParametersError, match='cannot read'):
         ModelParameters.from_yaml(tmp_path / 'absent.yaml')
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('joints: [unclosed')
+    bad.write_text('invdyn_model_parameters: 1\njoints: [unclosed')
     with pytest.raises(ParametersError, match='not valid YAML'):
         ModelParameters.from_yaml(bad)
     top = _write(tmp_path, [1, 2], 'list.yaml')
-    with pytest.raises(ParametersError, match='expected a mapping'):
+    with pytest.raises(ParametersError, match='not a model-parameters file'):
+        ModelParameters.from_yaml(top)
+    top.write_text('invdyn_model_parameters:\n- 1\n')
+    with pytest.raises(ParametersError, match='invdyn_model_parameters must be 1'):
         ModelParameters.from_yaml(top)
 
 

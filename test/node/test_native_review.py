@@ -19,6 +19,8 @@ import time
 
 from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT, trajectory
 import numpy as np
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 
 def _handled(h: Harness) -> int:
@@ -35,11 +37,18 @@ def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context, nat
         native = h.node.native
         h.torques(NAMES, Q)                       # the Python path answers, the context is on
         extra = 20                                # fewer than rcl's queue (STREAM_DEPTH) keeps
+        # A writer that keeps the whole burst: a shallow one drops unacknowledged samples when
+        # the burst outruns delivery, and the ring would never fill.
+        deep = h.peer.create_publisher(JointState, 'joint_states', QoSProfile(
+            depth=2 * native_path.RING, reliability=ReliabilityPolicy.RELIABLE))
+        h.wait(lambda: deep.get_subscription_count() > 0, 'the deep writer matched')
         before = _handled(h)
         with h.node.hot_lock:                     # Python busy: what it must answer waits
             for _ in range(native_path.RING + extra):
                 # With velocities: another layout, so each goes to the ring, in order.
-                h.send_state(NAMES, Q, [0.1] * len(NAMES))
+                msg = JointState(name=NAMES, position=Q, velocity=[0.1] * len(NAMES))
+                msg.header.stamp.sec, msg.header.stamp.nanosec = h.next_stamp()
+                deep.publish(msg)
             k = native._k
             h.wait(lambda: int(native._table[k.R_BLOCKED]) == 1, 'the ring to fill')
         h.wait(lambda: _handled(h) - before >= native_path.RING, 'the ring drained',

@@ -207,8 +207,25 @@ def test_a_failed_configure_leaves_the_node_unconfigured(ros_context, descriptio
         h.close()
 
 
-def test_reconfigure_with_another_robot(ros_context):
+def test_cleanup_does_not_lift_description_updates(ros_context):
+    """same_joints (the default) holds across cleanup: configure refuses another robot."""
     h = start(ros_context, robot_description=ARM)
+    try:
+        assert h.transition(Transition.TRANSITION_CONFIGURE)
+        assert h.transition(Transition.TRANSITION_CLEANUP)
+        assert all(r.successful for r in h.set_params(robot_description=urdf_text('ur6')))
+        assert not h.transition(Transition.TRANSITION_CONFIGURE)   # kept until configure
+        assert h.state() == 'unconfigured' and h.node.config is None
+        assert "'same_joints'" in h.node._update_refused, h.node._update_refused
+        assert all(r.successful for r in h.set_params(robot_description=ARM))
+        assert h.transition(Transition.TRANSITION_CONFIGURE)
+        assert h.node.config.settings.robot_description == ARM
+    finally:
+        h.close()
+
+
+def test_reconfigure_with_another_robot(ros_context):
+    h = start(ros_context, robot_description=ARM, description_updates='any')
     try:
         assert h.transition(Transition.TRANSITION_CONFIGURE)
         assert h.transition(Transition.TRANSITION_ACTIVATE)

@@ -13,7 +13,7 @@ from invdyn_ros import RobotModel
 from invdyn_ros.node import native_path
 from lifecycle_msgs.msg import Transition
 from native_support import compiled, first_then_compiled, settle
-from node_harness import ARM, Harness, NAMES, overrides, Q
+from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory
 import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -230,3 +230,34 @@ def test_managed_deactivate_silences_the_compiled_path(ros_context, native_only)
     sums = _rate_sums(after, TOPICS)
     # The four sent after the activation (the one sent while inactive had no reader).
     assert abs(sums['joint_states'] - 4) <= 0.1 * len(after) + 0.5, sums
+
+
+def test_waiting_messages_are_applied_in_arrival_order(ros_context, model, native_only):
+    """
+    A state and the next state's acceleration, both waiting in rcl, in the order they came.
+
+    The callback takes the other inputs before the joint states; while the test holds its
+    mutex (as the hot thread does while it changes the fast context) a state arrives, then an
+    acceleration meant for a later state. Both are taken once the mutex is free, acceleration
+    first: the state must still be answered with the acceleration it came after.
+    """
+    h = Harness(ros_context, overrides(robot_description=ARM, tip_link='tool0',
+                                       acceleration_timeout=60.0))
+    try:
+        before, after = [0.5] * len(NAMES), [-1.5] * len(NAMES)
+        h.pub_acc.publish(trajectory(NAMES, before))
+        expected = model.inverse_dynamics(Q, [0.0] * 7, before)
+        assert any(np.allclose(h.torques(NAMES, Q), expected, atol=1e-9) for _ in range(50)), \
+            'the first acceleration was never applied'
+        native = h.node.native
+        with native._locked():
+            stamp = h.send_state(NAMES, Q)   # received first: its callback finds the mutex
+            h.wait(lambda: int(native._table[native._k.R_PENDING]) == 1, 'a callback waiting')
+            h.pub_acc.publish(trajectory(NAMES, after))
+            time.sleep(0.2)                  # ... then the acceleration
+        h.wait(lambda: stamp in h.answers, f'the answer to {stamp}')
+        np.testing.assert_allclose(h.answers[stamp].effort, expected, atol=1e-9)
+        np.testing.assert_allclose(h.torques(NAMES, Q),
+                                   model.inverse_dynamics(Q, [0.0] * 7, after), atol=1e-9)
+    finally:
+        h.close()

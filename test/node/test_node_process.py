@@ -1,5 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """The invdyn_node console script as its own process: params files, exit codes, signals."""
+import hashlib
 import os
 from pathlib import Path
 import py_compile
@@ -64,6 +65,16 @@ class Peer:
     def _on_answer(self, msg: JointState) -> None:
         self.answers.append(msg)
         self.got.set()
+
+    def describe(self, proc: subprocess.Popen, xml: str) -> None:
+        """Publish ``xml`` on robot_description once the node process subscribes to it."""
+        # Published once the node subscribes: a late joiner's copy can take a DDS heartbeat
+        # period or two to arrive (the in-process tests cover that path).
+        deadline = time.monotonic() + START_TIMEOUT
+        while self.desc.get_subscription_count() == 0:
+            assert proc.poll() is None and time.monotonic() < deadline, 'node not subscribing'
+            time.sleep(0.05)
+        self.desc.publish(String(data=xml))
 
     def first_answer(self, proc: subprocess.Popen, names=NAMES, q=Q) -> JointState:
         """Publish the state ``q`` every 50 ms until the process answers; return the answer."""
@@ -171,13 +182,7 @@ def test_console_script_description_from_topic(ros_context, tmp_path):
                                  payload_mass=1.0, payload_com=[0.0, 0.0, 0.05]))
     peer = Peer(ros_context, ns)
     try:
-        # Published once the node subscribes: a late joiner's copy can take a DDS heartbeat
-        # period or two to arrive (the in-process tests cover that path).
-        deadline = time.monotonic() + START_TIMEOUT
-        while peer.desc.get_subscription_count() == 0:
-            assert proc.poll() is None and time.monotonic() < deadline, 'node not subscribing'
-            time.sleep(0.05)
-        peer.desc.publish(String(data=ARM))
+        peer.describe(proc, ARM)
         answer = peer.first_answer(proc)
     finally:
         peer.close()
@@ -186,6 +191,12 @@ def test_console_script_description_from_topic(ros_context, tmp_path):
         1.0, [0.0, 0.0, 0.05], [0.0] * 6)
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), atol=1e-12)
     assert rc == 0, err
+    digest = hashlib.sha256(ARM.encode()).hexdigest()[:16]
+    # Who published: the peer, unless the node's graph had not learned its name yet (a node's
+    # name arrives after its endpoints, and the description may come in between).
+    assert any(f'model from the robot_description topic (published by {who})' in err
+               for who in (f'{ns}/invdyn_process_peer', '1 the graph does not name yet')), err
+    assert f'robot_description sha256 {digest}' in err, err
 
 
 BAD_STARTS = {
@@ -254,7 +265,7 @@ def test_colcon_build_installs_executables_config_launch(tmp_path):
         assert os.access(prefix / 'lib' / 'invdyn_ros' / exe, os.X_OK), exe
     share = prefix / 'share' / 'invdyn_ros'
     for rel in ('package.xml', 'config/invdyn.yaml', 'config/arm7.yaml',
-                'launch/invdyn.launch.py'):
+                'config/sros2_policy.xml', 'launch/invdyn.launch.py'):
         assert (share / rel).is_file(), rel
     # The installed script runs: a bad description makes it exit non-zero, naming why.
     bad = params_file(tmp_path / 'bad.yaml', robot_description=ARM.replace(

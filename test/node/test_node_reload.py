@@ -75,6 +75,18 @@ def test_bad_payload_is_refused_and_old_stays(arm, bad, reason):
     np.testing.assert_allclose(arm.torques(NAMES, Q, V), before, atol=1e-12)
 
 
+def test_warned_and_logged_refusals_both_keep_the_services(arm):
+    """A warning refusal, then an error one (one logger, two severities), then answers."""
+    arm.refused(lambda: arm.send_state(NAMES[:6] + NAMES[:1], Q), 'joint_states/duplicate_name',
+                NAMES, Q)
+    result, = arm.set_params(robot_description='<robot name="x"><link name="a">')
+    assert not result.successful and 'while checking' not in result.reason, result.reason
+    broken = ARM.replace('<robot name="arm7">', '<robot name="arm7"><oops>')
+    result, = arm.set_params(robot_description=broken)
+    assert not result.successful and 'while checking' not in result.reason, result.reason
+    np.testing.assert_allclose(arm.torques(NAMES, Q, V), expected(ARM), atol=1e-12)
+
+
 def test_read_only_parameters_are_refused(arm):
     for name, value in (('tip_link', 'link5'), ('joints', ['joint1']),
                         ('gravity', [0.0, 0.0, 9.81]), ('base_link', 'link1'),
@@ -153,7 +165,8 @@ def test_a_pending_parameter_set_does_not_block_torques(arm):
 
 
 def test_description_from_topic_and_hot_reload(module_context):
-    h = Harness(module_context, overrides(tip_link='tool0'))
+    """With description_updates any, the topic may swap in another robot altogether."""
+    h = Harness(module_context, overrides(tip_link='tool0', description_updates='any'))
     try:
         assert h.node.config is None
         h.publish_description(ARM)
@@ -173,6 +186,60 @@ def test_description_from_topic_and_hot_reload(module_context):
         tau = h.torques(ur.joint_names, q6, [0.0] * 6)
         np.testing.assert_allclose(tau, ur.gravity_torques(q6), atol=1e-12)
         assert list(h.answers[max(h.answers)].name) == list(ur.joint_names)
+    finally:
+        h.close()
+
+
+def _refused_updates(h: Harness) -> int:
+    return h.node.activity.rejected.get('robot_description/not_allowed', 0)
+
+
+def test_same_joints_takes_a_new_inertia_and_refuses_another_robot(module_context):
+    """The default, same_joints: a heavier hand is applied, ur6 (six other joints) refused."""
+    h = Harness(module_context, overrides(tip_link='tool0'))
+    try:
+        h.publish_description(ARM)
+        h.wait(lambda: h.node.config is not None, 'the model from the topic', BUILD_TIMEOUT)
+        h.publish_description(HEAVY_HAND)
+        h.wait(lambda: h.node.config.settings.robot_description == HEAVY_HAND,
+               'the heavier hand applied', BUILD_TIMEOUT)
+        np.testing.assert_allclose(h.torques(NAMES, Q, V), expected(HEAVY_HAND), atol=1e-12)
+        h.publish_description(UR)
+        h.wait(lambda: _refused_updates(h) == 1, 'the refusal of ur6', BUILD_TIMEOUT)
+        np.testing.assert_allclose(h.torques(NAMES, Q, V), expected(HEAVY_HAND), atol=1e-12)
+        result, = h.set_params(robot_description=UR)
+        assert not result.successful
+        assert result.reason == ("description_updates is 'same_joints': it has 6 joints, the "
+                                 'running model 7'), result.reason
+        prismatic = ARM.replace('name="joint4" type="revolute"', 'name="joint4" type="prismatic"')
+        assert prismatic != ARM
+        result, = h.set_params(robot_description=prismatic)
+        assert not result.successful and "its joint 4 is 'joint4' (prismatic), the running " \
+            "model's 'joint4' (revolute)" in result.reason, result.reason
+        assert _refused_updates(h) == 3
+        h.wait(lambda: any(kv.key == 'description updates' and kv.value.startswith(
+            "same_joints; last refused: description_updates is 'same_joints': its joint 4")
+            for d in h.diagnostics for st in d.status for kv in st.values),
+            'the refusal in /diagnostics')
+    finally:
+        h.close()
+
+
+def test_first_keeps_the_first_model(module_context):
+    """description_updates first: no later description is built or applied, however alike."""
+    h = Harness(module_context, overrides(tip_link='tool0', description_updates='first'))
+    try:
+        h.publish_description(ARM)
+        h.wait(lambda: h.node.config is not None, 'the model from the topic', BUILD_TIMEOUT)
+        first = h.node.config
+        h.publish_description(HEAVY_HAND)
+        h.wait(lambda: _refused_updates(h) == 1, 'the refusal of the second', BUILD_TIMEOUT)
+        result, = h.set_params(robot_description=HEAVY_HAND)
+        assert not result.successful and "'first'" in result.reason
+        result, = h.set_params(payload_mass=1.0)   # not a description: still settable
+        assert result.successful
+        h.wait(lambda: h.node.config is not first, 'the payload applied', BUILD_TIMEOUT)
+        assert h.node.config.settings.robot_description == ARM
     finally:
         h.close()
 
