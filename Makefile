@@ -25,7 +25,7 @@ NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/tes
 	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
 	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo bench bags lint mutate clean
+.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo sim bench bags lint mutate clean
 
 venv: $(STAMP)
 
@@ -82,6 +82,12 @@ test-latest:
 
 demo: $(STAMP)
 	$(PY) -m tools.demo
+
+# The closed loop on the bundled arm (invdyn_sim + invdyn_node, lock-step): the tracking table
+# of PD alone, PD + gravity, PD + full feed-forward, and URDF vs identified parameters on a
+# simulated arm with friction, armature and a payload; the plot goes to out/.
+sim: $(STAMP)
+	$(PY) -m invdyn_ros.sim.loop --plot out/sim_tracking.png
 
 bench: $(STAMP)
 	$(PY) bench/bench_core.py

@@ -16,6 +16,8 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- invdyn_sim's /clock. -->
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
@@ -32,6 +34,8 @@
   <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
+  <!-- invdyn_sim only, an optional extra (pip install mujoco, or invdyn_ros[sim]): no
+       exec_depend, so that the node does not pull in a simulator. -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

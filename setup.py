@@ -19,8 +19,9 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
-    # invdyn_check --ray: the per-bag tasks on a Ray cluster (tested with Ray 2.60).
-    extras_require={'ray': ['ray>=2.9']},
+    # invdyn_check --ray: the per-bag tasks on a Ray cluster (tested with Ray 2.60);
+    # invdyn_sim: the MuJoCo simulation (tested with MuJoCo 4.2).
+    extras_require={'ray': ['ray>=2.9'], 'sim': ['mujoco>=3.2']},
     zip_safe=False,
     maintainer='invdyn_ros maintainers',
     maintainer_email='maintainers@invdyn-ros.invalid',
@@ -36,6 +37,7 @@ setup(
             'invdyn_record = invdyn_ros.cli.record:main',
             'invdyn_identify = invdyn_ros.cli.identify:main',
             'invdyn_excite = invdyn_ros.cli.excite:main',
+            'invdyn_sim = invdyn_ros.sim.node:main',
         ],
     },
 )

@@ -30,6 +30,10 @@ class ParametersError(InvdynError, ValueError):
     """A model-parameters file (or value) that cannot be applied; names file, item and field."""
 
 
+class SimulationError(InvdynError, ValueError):
+    """A simulated robot that cannot be built or driven; names the joint, link or parameter."""
+
+
 class InvdynWarning(UserWarning):
     """Base of every warning issued by invdyn_ros (filter them with this category)."""
 

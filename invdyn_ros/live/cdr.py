@@ -308,6 +308,34 @@ def joint_state_template(names: Sequence[str]) -> Template:
     return Template(w.buf, offset, len(names), stamped=True)
 
 
+class StateTemplate:
+    """
+    A sensor_msgs/JointState of fixed names, all three arrays of n values, built once.
+
+    ``position``, ``velocity`` and ``effort`` are writeable float64 views (n,) into the bytes;
+    :meth:`message` writes the stamp and returns the bytes to publish (a joint-state driver's
+    message, as the simulation sends it).
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        """Lay out the message for ``names``."""
+        w = _Writer()
+        w.header()
+        w.u32(len(names))
+        for name in names:
+            w.string(name)
+        n = len(names)
+        offsets = [w.doubles(n) for _ in JOINT_FIELDS]
+        self.buf = w.buf
+        self.position, self.velocity, self.effort = (
+            np.frombuffer(self.buf, dtype='<f8', count=n, offset=off) for off in offsets)
+
+    def message(self, stamp_ns: int) -> bytes:
+        """Return the message stamped ``stamp_ns`` [ns]."""
+        self.buf[STAMP] = struct.pack('<iI', stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        return bytes(self.buf)
+
+
 def float64_multiarray_template(n: int, label: str) -> Template:
     """Return a std_msgs/Float64MultiArray of ``n`` values with one dimension ``label``."""
     w = _Writer()

@@ -11,7 +11,7 @@ frame, inertia [kg m²] about the CoM in ``tip_link`` axes.
 from dataclasses import dataclass
 import math
 import re
-from typing import Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
+from typing import AbstractSet, Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
 
 from invdyn_ros.core.inertia import check_inertia
 from invdyn_ros.errors import InertiaError
@@ -232,6 +232,37 @@ DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.item
 """Each parameter's default value (None for ``joints``: the model's order)."""
 
 _TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*|\{[A-Za-z_][A-Za-z0-9_]*\}')
+
+
+def markdown_table(table: Mapping[str, Spec], runtime: AbstractSet[str]) -> str:
+    """
+    Return a parameter table as Markdown (name, type, default, meaning), as docs show it.
+
+    Generated, so that the manual cannot drift from the declaration: a test compares the
+    README's copy with this.
+    """
+    rows = ['| parameter | type | default | meaning |', '|---|---|---|---|']
+    for name, spec in table.items():
+        default = 'unset' if spec.default is None else _yaml_value(spec.default)
+        meaning = spec.description
+        if spec.constraints:
+            meaning += f' ({spec.constraints})'
+        if spec.fp_range is not None:
+            meaning += f' Range [{spec.fp_range[0]:g}, {spec.fp_range[1]:g}].'
+        if name not in runtime:
+            meaning += ' Read-only.'
+        rows.append(f'| `{name}` | {spec.kind} | `{default}` | {meaning.replace("|", "/")} |')
+    return '\n'.join(rows)
+
+
+def _yaml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return repr(value) if value else "''"
+    if isinstance(value, list):
+        return '[' + ', '.join(_yaml_value(v) for v in value) + ']'
+    return repr(value)
 
 
 def topic_name_problem(name: str) -> str:

@@ -5,7 +5,7 @@ The parameters of invdyn_node on rclpy: descriptors made from the settings table
 :func:`declare` puts them on a node and :func:`read` collects their values; validating a set of
 values is the rclpy-free :func:`invdyn_ros.live.settings.validate`.
 """
-from typing import Any, Dict
+from typing import AbstractSet, Any, Dict, Mapping
 
 from invdyn_ros.live.settings import PARAMETERS, RUNTIME, Spec
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
@@ -22,11 +22,12 @@ _TYPES = {
 }
 
 
-def descriptor(name: str, spec: Spec) -> ParameterDescriptor:
+def descriptor(name: str, spec: Spec,
+               runtime: AbstractSet[str] = RUNTIME) -> ParameterDescriptor:
     """Return the descriptor of parameter ``name``: type, meaning, range, read-only flag."""
     desc = ParameterDescriptor(description=spec.description, type=_TYPES[spec.kind],
                                additional_constraints=spec.constraints,
-                               read_only=name not in RUNTIME)
+                               read_only=name not in runtime)
     if spec.fp_range is not None:
         desc.floating_point_range = [FloatingPointRange(
             from_value=spec.fp_range[0], to_value=spec.fp_range[1], step=0.0)]
@@ -37,20 +38,21 @@ DESCRIPTORS: Dict[str, ParameterDescriptor] = {
     name: descriptor(name, spec) for name, spec in PARAMETERS.items()}
 
 
-def declare(node: Node) -> None:
-    """Declare every parameter of the settings table on ``node`` (overrides apply)."""
-    for name, spec in PARAMETERS.items():
-        desc = DESCRIPTORS[name]
+def declare(node: Node, table: Mapping[str, Spec] = PARAMETERS,
+            runtime: AbstractSet[str] = RUNTIME) -> None:
+    """Declare every parameter of a settings table on ``node`` (overrides apply)."""
+    for name, spec in table.items():
+        desc = DESCRIPTORS[name] if table is PARAMETERS else descriptor(name, spec, runtime)
         if spec.default is None:
             node.declare_parameter(name, Parameter.Type(desc.type), desc)
         else:
             node.declare_parameter(name, spec.default, desc)
 
 
-def read(node: Node) -> Dict[str, Any]:
-    """Return the current value of each declared parameter (None for an unset one)."""
+def read(node: Node, table: Mapping[str, Spec] = PARAMETERS) -> Dict[str, Any]:
+    """Return the current value of each parameter of ``table`` (None for an unset one)."""
     values = {}
-    for name in PARAMETERS:
+    for name in table:
         try:
             values[name] = node.get_parameter(name).value
         except ParameterUninitializedException:

@@ -17,8 +17,10 @@ ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / 'invdyn_ros'
 
 # Rank of each layer: a module may import from its own layer and from lower ranks only. node and
-# bag share a rank but may not import each other.
-RANK = {'errors': 0, 'core': 1, 'description': 2, 'live': 3, 'node': 4, 'bag': 4, 'cli': 5}
+# bag share a rank but may not import each other; sim sits above both (it declares its
+# parameters as the node does and drives the recorder and identification in its loop).
+RANK = {'errors': 0, 'core': 1, 'description': 2, 'live': 3, 'node': 4, 'bag': 4, 'sim': 5,
+        'cli': 6}
 SIDEWAYS = {('node', 'bag'), ('bag', 'node')}
 # The one import against the grain, on purpose: RobotModel.from_urdf_string/_file (the public
 # constructors) hand the text to the description layer, which builds the model from the class it
@@ -27,8 +29,9 @@ SIDEWAYS = {('node', 'bag'), ('bag', 'node')}
 ALLOWED_UPWARD = {('invdyn_ros.core.model', 'invdyn_ros.description.urdf'),
                   ('invdyn_ros.core.model', 'invdyn_ros.description.parameters')}
 RCLPY_ALLOWED = ('invdyn_ros.node', 'invdyn_ros.cli', 'invdyn_ros.bag.play',
-                 'invdyn_ros.bag.record', 'invdyn_ros.bag.ros')
-HEAVY = ('rclpy', 'rosbags', 'mcap', 'matplotlib')
+                 'invdyn_ros.bag.record', 'invdyn_ros.bag.ros', 'invdyn_ros.sim.node',
+                 'invdyn_ros.sim.loop')
+HEAVY = ('rclpy', 'rosbags', 'mcap', 'matplotlib', 'mujoco')
 
 
 def _module_name(path: Path, root: Path) -> str:
@@ -152,6 +155,8 @@ def test_rclpy_and_bag_libraries_only_where_the_readme_says():
                 bad.append(f'{module} imports {dep}')
             if top in HEAVY and RANK[_layer(module)] <= RANK['live']:
                 bad.append(f'{module} ({_layer(module)}) imports {dep}')
+            if top == 'mujoco' and _layer(module) != 'sim':
+                bad.append(f'{module} imports {dep} (only the sim may)')
     assert not bad, '\n'.join(sorted(bad))
 
 
