@@ -96,6 +96,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_check.py
 	$(PY) bench/bench_fleet.py
 	$(PY) bench/bench_identify.py
+	$(PY) bench/bench_sim.py
 
 bags: $(STAMP)
 	$(PY) -m tools.make_bags

@@ -62,7 +62,7 @@ def pd_gains(urdf: str, q0: Sequence[float], frequency: float = 8.0,
 
     kp = ω² m_j, kd = 2ζω m_j with m_j = 1 / (M⁻¹)_jj the inertia a joint feels with the others
     free (URDF model): the same bandwidth on a heavy shoulder and a light wrist, where one gain
-    for all, or M's diagonal, would be too soft or unstable.
+    for all would be too soft for the one or too stiff for the other.
     """
     from invdyn_ros.core.model import RobotModel
     mass = RobotModel.from_urdf_string(urdf).mass_matrix(np.asarray(q0, dtype=float))
@@ -77,7 +77,8 @@ def ros_env(domain_id: int) -> Dict[str, str]:
                 ROS_DOMAIN_ID=str(domain_id))
 
 
-def _script(name: str) -> List[str]:
+def console(name: str) -> List[str]:
+    """Return the command of console script ``name`` of this venv, or its ``python -m``."""
     script = Path(sys.executable).parent / name
     return [str(script)] if script.exists() else [sys.executable, '-m', {
         'invdyn_node': 'invdyn_ros.node.start', 'invdyn_sim': 'invdyn_ros.sim.node',
@@ -85,13 +86,15 @@ def _script(name: str) -> List[str]:
         'invdyn_identify': 'invdyn_ros.cli.identify'}[name]]
 
 
-def _params_file(path: Path, node: str, values: Dict[str, Any]) -> Path:
+def params_file(path: Path, node: str, values: Dict[str, Any]) -> Path:
+    """Write ``values`` as a ROS 2 parameters file for node name ``node``; return ``path``."""
     path.write_text(yaml.safe_dump({f'/**/{node}': {'ros__parameters': values}}),
                     encoding='utf-8')
     return path
 
 
-def _stop(proc: Optional[subprocess.Popen], timeout: float = 20.0) -> None:
+def stop(proc: Optional[subprocess.Popen], timeout: float = 20.0) -> None:
+    """SIGINT ``proc`` and wait ``timeout`` [s]; kill it if it is still running then."""
     if proc is None or proc.poll() is not None:
         return
     proc.send_signal(signal.SIGINT)
@@ -180,7 +183,11 @@ def publish_trajectory(traj: Dict[str, Any], stamp: float, subscribers: int, dom
 
 def run_trial(trial: Trial, urdf: str, traj: Dict[str, Any], workdir: Path, domain_id: int,
               timeout: float = 600.0) -> Dict[str, Any]:
-    """Run one lock-step trial over the whole of ``traj``; return invdyn_sim's report."""
+    """
+    Run one trial over the whole of ``traj`` (lock step unless ``trial.sim`` sets ``clock``).
+
+    Return invdyn_sim's report (``report_file``): counts, answer delays, tracking error.
+    """
     workdir.mkdir(parents=True, exist_ok=True)
     env = ros_env(domain_id)
     report = workdir / f'{trial.name}.json'
@@ -199,7 +206,7 @@ def run_trial(trial: Trial, urdf: str, traj: Dict[str, Any], workdir: Path, doma
     try:
         if trial.record:
             procs.append(subprocess.Popen(
-                _script('invdyn_record') + ['/joint_states', '-o', trial.record, '--overwrite',
+                console('invdyn_record') + ['/joint_states', '-o', trial.record, '--overwrite',
                                             '--quiet'], env=env, stdout=log, stderr=log))
         if trial.feedforward != 'none':
             node_values: Dict[str, Any] = {
@@ -209,13 +216,12 @@ def run_trial(trial: Trial, urdf: str, traj: Dict[str, Any], workdir: Path, doma
                 node_values['feedforward_terms'] = ['gravity']
             if trial.node_parameters_file:
                 node_values['model_parameters_file'] = trial.node_parameters_file
-            node_file = _params_file(workdir / f'{trial.name}.node.yaml', NODE_NAME,
-                                     node_values)
+            node_file = params_file(workdir / f'{trial.name}.node.yaml', NODE_NAME, node_values)
             procs.append(subprocess.Popen(
-                _script('invdyn_node') + ['--ros-args', '--params-file', str(node_file)],
+                console('invdyn_node') + ['--ros-args', '--params-file', str(node_file)],
                 env=env, stdout=log, stderr=log))
-        sim_file = _params_file(workdir / f'{trial.name}.sim.yaml', 'invdyn_sim', sim_values)
-        sim = subprocess.Popen(_script('invdyn_sim') + ['--ros-args', '--params-file',
+        sim_file = params_file(workdir / f'{trial.name}.sim.yaml', 'invdyn_sim', sim_values)
+        sim = subprocess.Popen(console('invdyn_sim') + ['--ros-args', '--params-file',
                                                         str(sim_file)],
                                env=env, stdout=log, stderr=log)
         procs.append(sim)
@@ -226,7 +232,7 @@ def run_trial(trial: Trial, urdf: str, traj: Dict[str, Any], workdir: Path, doma
             raise RuntimeError(f'trial {trial.name}: invdyn_sim failed (see {log.name})')
     finally:
         for proc in reversed(procs):
-            _stop(proc)
+            stop(proc)
         log.close()
     result: Dict[str, Any] = json.loads(report.read_text(encoding='utf-8'))
     return result
@@ -263,7 +269,7 @@ def _run(cmd: List[str], what: str, workdir: Path) -> None:
 def excitation(urdf_path: Path, out: Path, period: float, seed: int, budget: float,
                repeats: int = 1) -> Path:
     """Design an excitation trajectory with invdyn_excite; return its YAML."""
-    _run(_script('invdyn_excite') + [
+    _run(console('invdyn_excite') + [
         '--urdf', str(urdf_path), '-o', str(out), '--period', f'{period:g}', '--seed', str(seed),
         '--repeats', str(repeats), '--time-budget', f'{budget:g}', '--lead-in', '1.0',
         '--overwrite'],
@@ -309,7 +315,7 @@ def experiment(urdf_path: Path, workdir: Path, domain_id: int,
              fit)):
         rows[trial.name] = run_trial(_named(trial), urdf, traj, workdir, domain_id)
     identified = workdir / 'identified.yaml'
-    _run(_script('invdyn_identify') + [
+    _run(console('invdyn_identify') + [
         '--urdf', str(urdf_path), '--identify', 'friction,armature,payload', '--tip-link',
         TRUE_ROBOT_PAYLOAD[0], '--start', '2.0', '-o', str(identified),
         str(workdir / 'excitation_bag')], 'identify', workdir)

@@ -29,13 +29,14 @@ most once a second, naming the field and never quoting the message.
 """
 from __future__ import annotations
 
+from array import array
 import json
 import math
 import struct
 import sys
 import threading
 import time
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Sequence
 
 from builtin_interfaces.msg import Time
 from invdyn_ros.description.parameters import from_urdf, ModelParameters
@@ -69,7 +70,7 @@ SPIN_TIMEOUT = 0.5
 SWITCH_INTERVAL = 0.0005
 """Seconds a thread may hold the GIL before another is let in."""
 MAX_DELAYS = 1_000_000
-"""Answer delays kept for the report (8 MB at most)."""
+"""Answer delays kept for the report (8 MB at most: about 17 minutes at 1 kHz)."""
 REPORT_PERIOD = 5.0
 """Seconds between two logged count lines."""
 COUNTS = ('steps', 'in_time', 'late', 'missed', 'overruns', 'refused_commands',
@@ -91,9 +92,9 @@ class SimNode(Node):
         self.counts: Dict[str, int] = dict.fromkeys(COUNTS, 0)
         self.done = threading.Event()
         self.failed = ''
+        """Why the stepping thread stopped early ('' while it runs or after a full run)."""
         self.on_done: Optional[Callable[[bool], None]] = None
         """Called (from the stepping thread) once the run is over."""
-        """Why the stepping thread stopped early ('' while it runs or after a full run)."""
         self.robot: Optional[SimRobot] = None
         self._cond = threading.Condition()
         self._answers: Dict[int, np.ndarray] = {}
@@ -104,7 +105,7 @@ class SimNode(Node):
         self._last_refusal = 0.0
         self._sent: Dict[int, int] = {}
         """Publish time (monotonic [ns]) of the latest states, by stamp."""
-        self._delays: List[int] = []
+        self._delays = array('q')
         """Each answer's delay from its state's publish to its arrival here [ns]."""
         self._ff_layout: Optional[cdr.Layout] = None
         self._ff_effort = 0
@@ -221,7 +222,12 @@ class SimNode(Node):
         return walked.layout
 
     def _on_feedforward(self, buf: bytes) -> None:
-        """Take invdyn_node's answer as CDR bytes: a known layout costs a few byte compares."""
+        """
+        Take invdyn_node's answer as CDR bytes: a known layout costs a few byte compares.
+
+        (One argument: rclpy 7.1.6's EventsExecutor fails on a raw subscription whose callback
+        also takes the message info, so the round trip is not split into its parts here.)
+        """
         robot = self.robot
         layout = self._feedforward_layout(buf) if robot is not None else None
         if layout is None or robot is None:
@@ -382,6 +388,7 @@ class SimNode(Node):
             self._publish(stamp, q, v, applied)
             if k == 0 and (self._awaited is not None or s.wait_for_trajectory):
                 self._hold_first(stamp, commands_before, q, v, applied)
+                deadline = time.monotonic_ns()   # the clock starts once the run may
             if s.clock == 'lock_step':
                 feedforward = self._wait_lock_step(stamp, commands_before)
             else:
@@ -435,7 +442,7 @@ class SimNode(Node):
             self._thread.join(timeout=5.0)
 
 
-def _percentiles(delays: List[int]) -> Dict[str, float]:
+def _percentiles(delays: Sequence[int]) -> Dict[str, float]:
     """Return p50, p99, p99.9 and max of ``delays`` [ns] in µs (empty: {})."""
     if not delays:
         return {}

@@ -285,6 +285,9 @@ def test_without_subscribers_nothing_is_encoded_but_collisions_still_are(module_
         stream(h, run)
         h.wait(lambda: len(got) >= 2, 'the collision events without other subscribers')
         assert sorted(n for m in got for n in m.name) == ['joint2', 'joint4']
-        assert h.node.observer.totals()['observed'] == len(run.stamps_ns)
+        # The observer steps after the torques are out: the last answer can come before its
+        # step is counted.
+        h.wait(lambda: h.node.observer.totals()['observed'] == len(run.stamps_ns),
+               'every state observed')
     finally:
         h.close()

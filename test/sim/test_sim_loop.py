@@ -8,6 +8,7 @@ most 0.01 of PD alone's RMS error and 0.05 of PD + gravity's. The identification
 (excite → simulate → record → identify) must recover the simulated friction and armature
 and improve tracking on a trajectory it never saw.
 """
+import json
 import os
 from pathlib import Path
 import subprocess
@@ -57,28 +58,28 @@ def test_the_node_drives_the_sim_through_effort_commands(tmp_path):
     """invdyn_node's effort_command_topic with gravity only: the arm floats where it starts."""
     urdf = URDF.read_text(encoding='utf-8')
     env = loop.ros_env(DOMAIN)
-    node_file = loop._params_file(tmp_path / 'node.yaml', loop.NODE_NAME, {
+    node_file = loop.params_file(tmp_path / 'node.yaml', loop.NODE_NAME, {
         'robot_description': urdf, 'feedforward_terms': ['gravity'],
         'effort_command_topic': '/effort_controller/commands'})
     reports = {}
     for name, with_node in (('floats', True), ('falls', False)):
         report = tmp_path / f'{name}.json'
-        sim_file = loop._params_file(tmp_path / f'{name}.sim.yaml', 'invdyn_sim', {
+        sim_file = loop.params_file(tmp_path / f'{name}.sim.yaml', 'invdyn_sim', {
             'robot_description': urdf, 'clock': 'lock_step', 'start_time': 50.0,
             'duration': 1.0, 'controller': 'none', 'feedforward_topic': '',
             'command_topic': '/effort_controller/commands' if with_node else '',
             'initial_positions': Q0, 'report_file': str(report), 'publish_clock': False})
-        node = (subprocess.Popen(loop._script('invdyn_node') + [
+        node = (subprocess.Popen(loop.console('invdyn_node') + [
             '--ros-args', '--params-file', str(node_file)], env=env,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if with_node else None)
         try:
-            sim = subprocess.run(loop._script('invdyn_sim') + [
+            sim = subprocess.run(loop.console('invdyn_sim') + [
                 '--ros-args', '--params-file', str(sim_file)], env=env, capture_output=True,
                 text=True, timeout=300)
         finally:
-            loop._stop(node)
+            loop.stop(node)
         assert sim.returncode == 0, sim.stderr
-        reports[name] = loop.json.loads(report.read_text())
+        reports[name] = json.loads(report.read_text())
     assert reports['floats']['counts']['in_time'] == 1001
     drift = {name: float(np.max(np.abs(np.array(rep['final']['positions']) - Q0)))
              for name, rep in reports.items()}
@@ -87,10 +88,10 @@ def test_the_node_drives_the_sim_through_effort_commands(tmp_path):
 
 
 def test_bad_gains_stop_the_sim_at_start_naming_the_joint(tmp_path):
-    sim_file = loop._params_file(tmp_path / 'sim.yaml', 'invdyn_sim', {
+    sim_file = loop.params_file(tmp_path / 'sim.yaml', 'invdyn_sim', {
         'robot_description': URDF.read_text(encoding='utf-8'), 'controller': 'pd',
         'pd.kp': [1e5], 'pd.kd': [50.0], 'clock': 'lock_step'})
-    done = subprocess.run(loop._script('invdyn_sim') + ['--ros-args', '--params-file',
+    done = subprocess.run(loop.console('invdyn_sim') + ['--ros-args', '--params-file',
                                                         str(sim_file)],
                           env=loop.ros_env(DOMAIN), capture_output=True, text=True, timeout=120)
     assert done.returncode == 1

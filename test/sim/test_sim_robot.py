@@ -22,13 +22,13 @@ from invdyn_ros.sim.robot import SimRobot  # noqa: E402, I100 - after the skip a
 
 URDF = Path(__file__).resolve().parents[2] / 'urdf'
 TOL = 1e-9
+Q_ARM = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.5, 0.0])
 
 
 @pytest.fixture(autouse=True)
 def _own_directory(tmp_path, monkeypatch):
     """Run in a directory of the test's own: MuJoCo logs its warnings to ./MUJOCO_LOG.TXT."""
     monkeypatch.chdir(tmp_path)
-Q_ARM = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.5, 0.0])
 
 
 def _close(a, b):
