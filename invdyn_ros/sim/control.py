@@ -10,7 +10,7 @@ simulation clock; a zero header stamp stands for the current state's stamp.
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.errors import SimulationError
 from invdyn_ros.live.trajectory import build, MAX_POINTS, NS, Rejection, Trajectory
@@ -140,3 +140,13 @@ class TrackingError:
         """Return the RMS error per joint (zeros before any step)."""
         out: np.ndarray = np.sqrt(self.squares / max(self.count, 1))
         return out
+
+
+def percentiles(delays: Sequence[int]) -> Dict[str, float]:
+    """Return the count, p50, p99, p99.9 and max of ``delays`` [ns] in µs ({} when empty)."""
+    if not delays:
+        return {}
+    d = np.asarray(delays, dtype=float) / 1e3
+    return {'count': float(d.size), 'p50': float(np.percentile(d, 50)),
+            'p99': float(np.percentile(d, 99)), 'p99.9': float(np.percentile(d, 99.9)),
+            'max': float(d.max())}

@@ -32,11 +32,10 @@ from __future__ import annotations
 from array import array
 import json
 import math
-import struct
 import sys
 import threading
 import time
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional
 
 from builtin_interfaces.msg import Time
 from invdyn_ros.description.parameters import from_urdf, ModelParameters
@@ -45,7 +44,8 @@ from invdyn_ros.live import cdr
 from invdyn_ros.live.trajectory import NS
 from invdyn_ros.node import params
 from invdyn_ros.sim.control import (
-    gains_problem, pd_held_torque, per_joint, Tracker, TrackingError)
+    gains_problem, pd_held_torque, per_joint, percentiles, Tracker, TrackingError)
+from invdyn_ros.sim.inputs import FeedforwardReader, trajectory_fields
 from invdyn_ros.sim.robot import joint_positions, SimRobot
 from invdyn_ros.sim.settings import PARAMETERS, RUNTIME, SimSettings, validate
 import numpy as np
@@ -107,8 +107,7 @@ class SimNode(Node):
         """Publish time (monotonic [ns]) of the latest states, by stamp."""
         self._delays = array('q')
         """Each answer's delay from its state's publish to its arrival here [ns]."""
-        self._ff_layout: Optional[cdr.Layout] = None
-        self._ff_effort = 0
+        self._ff_reader: Optional[FeedforwardReader] = None
         self._thread: Optional[threading.Thread] = None
         self._awaited = ('feedforward' if self.settings.feedforward_topic else
                          'command' if self.settings.command_topic else None)
@@ -162,6 +161,7 @@ class SimNode(Node):
             robot.set_velocity_gain(self._kd)
         self.tracker = Tracker(robot.joint_names, q0)
         self._state_msg = cdr.StateTemplate(robot.joint_names)
+        self._ff_reader = FeedforwardReader(robot.joint_names)
         self.tracking = TrackingError(n)
         self.robot = robot
         self._start_ns = int(round(s.start_time * NS)) if s.start_time else time.time_ns()
@@ -200,27 +200,6 @@ class SimNode(Node):
             return None
         return vec
 
-    def _feedforward_layout(self, buf: bytes) -> Optional[cdr.Layout]:
-        """Return the layout of a feed-forward message (walked once per layout), or None."""
-        known = self._ff_layout
-        if known is not None and known.matches(buf):
-            return known
-        robot = self.robot
-        try:
-            walked = cdr.joint_state(buf)
-        except cdr.CdrError as err:
-            self._refuse('refused_feedforward', f'malformed: {err}')
-            return None
-        if robot is None or walked.names != robot.joint_names:
-            self._refuse('refused_feedforward', 'joint names are not `joints` in order')
-            return None
-        effort = walked.arrays['effort']
-        if effort.count != robot.nq:
-            self._refuse('refused_feedforward', f'{effort.count} efforts for {robot.nq} joints')
-            return None
-        self._ff_layout, self._ff_effort = walked.layout, effort.offset
-        return walked.layout
-
     def _on_feedforward(self, buf: bytes) -> None:
         """
         Take invdyn_node's answer as CDR bytes: a known layout costs a few byte compares.
@@ -228,17 +207,14 @@ class SimNode(Node):
         (One argument: rclpy 7.1.6's EventsExecutor fails on a raw subscription whose callback
         also takes the message info, so the round trip is not split into its parts here.)
         """
-        robot = self.robot
-        layout = self._feedforward_layout(buf) if robot is not None else None
-        if layout is None or robot is None:
+        reader = self._ff_reader
+        if reader is None:
             return
-        effort = np.frombuffer(buf, dtype=layout.dtype, count=robot.nq, offset=self._ff_effort)
-        if not np.all(np.isfinite(effort)):
-            self._refuse('refused_feedforward', 'a value is NaN or infinite')
+        got = reader.read(buf)
+        if isinstance(got, str):
+            self._refuse('refused_feedforward', got)
             return
-        effort = effort.astype(float)
-        sec, nsec = struct.unpack_from(layout.order + 'iI', buf, 4)
-        stamp = sec * NS + nsec
+        stamp, effort = got
         sent = self._sent.get(stamp)
         if sent is not None and len(self._delays) < MAX_DELAYS:
             self._delays.append(time.monotonic_ns() - sent)
@@ -268,21 +244,10 @@ class SimNode(Node):
             msg, self._trajectory = self._trajectory, None
         if msg is None:
             return
-        n, pts = len(msg.joint_names), msg.points
-        fields: List[Optional[np.ndarray]] = []
-        for name in ('positions', 'velocities', 'accelerations'):
-            given = [len(getattr(p, name)) for p in pts]
-            if not any(given):
-                fields.append(None)
-            elif any(g != n for g in given):
-                self._refuse('refused_trajectories', f'{name}: not one value per joint in every '
-                                                     'point')
-                return
-            else:
-                fields.append(np.array([getattr(p, name) for p in pts], dtype=float))
-        times = [p.time_from_start.sec + p.time_from_start.nanosec / NS for p in pts]
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        why = self.tracker.accept(stamp, list(msg.joint_names), times, *fields, now_ns=now_ns)
+        got = trajectory_fields(msg)
+        why = got if isinstance(got, str) else self.tracker.accept(
+            got.stamp_ns, got.names, got.times, got.positions, got.velocities,
+            got.accelerations, now_ns=now_ns)
         if why is not None:
             self._refuse('refused_trajectories', why)
 
@@ -420,7 +385,7 @@ class SimNode(Node):
         return {'joints': list(self.tracker.joints), 'counts': dict(self.counts),
                 'final': {'time': self.robot.time if self.robot is not None else 0.0,
                           'positions': q.tolist(), 'velocities': v.tolist()},
-                'answer_delay_us': _percentiles(self._delays),
+                'answer_delay_us': percentiles(self._delays),
                 'tracking': {'steps': t.count, 'rms': t.rms().tolist(),
                              'max': t.peak.tolist(), 'series': t.series}}
 
@@ -440,16 +405,6 @@ class SimNode(Node):
             self._cond.notify_all()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
-
-
-def _percentiles(delays: Sequence[int]) -> Dict[str, float]:
-    """Return p50, p99, p99.9 and max of ``delays`` [ns] in µs (empty: {})."""
-    if not delays:
-        return {}
-    d = np.asarray(delays, dtype=float) / 1e3
-    return {'count': float(d.size), 'p50': float(np.percentile(d, 50)),
-            'p99': float(np.percentile(d, 99)), 'p99.9': float(np.percentile(d, 99.9)),
-            'max': float(d.max())}
 
 
 def _executor():
