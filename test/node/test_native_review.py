@@ -17,7 +17,7 @@ inputs now go through the same ring as the joint states.
 """
 import time
 
-from node_harness import ARM, Harness, NAMES, overrides, Q, TIMEOUT, trajectory
+from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, TIMEOUT, trajectory
 import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -50,7 +50,9 @@ def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context, nat
                 msg.header.stamp.sec, msg.header.stamp.nanosec = h.next_stamp()
                 deep.publish(msg)
             k = native._k
-            h.wait(lambda: int(native._table[k.R_BLOCKED]) == 1, 'the ring to fill')
+            # A loaded machine delivers the burst slowly (seen: over 5 s in a CI run).
+            h.wait(lambda: int(native._table[k.R_BLOCKED]) == 1, 'the ring to fill',
+                   timeout=BUILD_TIMEOUT)
         h.wait(lambda: _handled(h) - before >= native_path.RING, 'the ring drained',
                timeout=30.0)
         # No further joint state: the ones left in rcl's queue must still be taken.
