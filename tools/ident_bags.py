@@ -125,16 +125,21 @@ def write_joint_states(path, names: Sequence[str], t, q, v, effort) -> None:
 
 def make_identification_bag(path, xml: str, robot: TrueRobot, duration: float = 20.0,
                             rate: float = 500.0, seed: int = 0, noise: float = 0.01,
-                            still: Sequence[str] = (), use: float = 0.7) -> np.ndarray:
+                            still: Sequence[str] = (), use: float = 0.7,
+                            effort_delay: float = 0.0) -> np.ndarray:
     """
     Write a bag of ``robot`` moving; return the effort noise σ per joint [N m | N].
 
-    The noise is Gaussian with σ_j = ``noise`` × RMS of joint j's true torque.
+    The noise is Gaussian with σ_j = ``noise`` × RMS of joint j's true torque. The effort
+    stamped t is the torque at t − ``effort_delay`` [s] (a drive's lag).
     """
     model = RobotModel.from_urdf_string(xml)
     true_model = RobotModel.from_urdf_string(robot.xml)
     t, q, v, a = random_motion(model, xml, duration, rate, seed, still=still, use=use)
     tau = robot.torque(true_model, q, v, a)
+    if effort_delay:
+        tau = np.column_stack([np.interp(t - effort_delay, t, tau[:, j])
+                               for j in range(tau.shape[1])])
     sigma = noise * np.sqrt(np.mean(tau ** 2, axis=0))
     rng = np.random.default_rng(seed + 1000)
     write_joint_states(path, model.joint_names, t, q, v, tau + sigma * rng.normal(size=tau.shape))

@@ -4,10 +4,13 @@ invdyn_identify: friction, armature, inertial or payload parameters from bags wi
 
 The procedure (README, "Identification"): τ_measured = known + A x + noise, linear in the
 unknowns x (:mod:`invdyn_ros.bag.identify_design`); rows weighted by 1/σ_j per joint (σ_j from
-the start model's residual, then from a first fit); the Coulomb velocity_scale of each joint by a
-1-D search over a log grid, refined by golden section; then the regularised, physically
-consistent fit of :mod:`invdyn_ros.core.identification` with its γ chosen by 5-fold
-cross-validation on contiguous blocks. Never imports rclpy.
+the start model's residual, then from a first fit); the delay of the measured effort behind the
+joint states, and the Coulomb velocity_scale of each joint, by 1-D searches (a grid, refined by
+golden section); then the regularised, physically consistent fit of
+:mod:`invdyn_ros.core.identification` with its γ chosen by 5-fold cross-validation on contiguous
+blocks, on the rows of each joint where it moves: near a velocity reversal the Coulomb term
+switches within milliseconds, which the acceleration fit smears over its window. Never imports
+rclpy.
 """
 from __future__ import annotations
 
@@ -43,6 +46,14 @@ FOLDS = 5
 SCALE_GRID = np.geomspace(1e-4, 1.0, 17)
 """Candidate Coulomb velocity scales [rad/s | m/s]."""
 SEARCH_GAMMA = 100.0
+MAX_EFFORT_DELAY = 0.005
+"""Largest |delay| [s] of the measured effort behind the joint states that the search tries.
+An effort sample is the torque over the control period before its stamp (a ZOH drive), or a
+filtered current: it lags the state it is stamped with by a fraction of a period or more."""
+DELAY_GRID = 21
+DELAY_GAMMA = min(ident.GAMMAS)
+"""Prior weight of the delay search: the weakest cross-validation tries. A strong prior's misfit
+(the scale search's SEARCH_GAMMA) would outweigh the few per cent a misaligned effort costs."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +73,10 @@ class IdentifyOptions:
     model_params: Optional[str] = None
     joint_states_topic: str = '/joint_states'
     accel_window: float = DEFAULT_HALF_WINDOW
+    effort_delay: Optional[float] = 0.0
+    """Delay [s] of the effort behind the joint states; None: estimated (MAX_EFFORT_DELAY)."""
+    skip_slow: bool = False
+    """Leave out each joint's rows near its slow samples (see ``_fitted_rows``)."""
 
 
 @dataclass
@@ -95,6 +110,7 @@ class IdentifyResult:
     gamma: Optional[float] = None
     payload: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
     problems: List[str] = field(default_factory=list)
+    effort_delay: float = 0.0
 
 
 def _check(opts: IdentifyOptions) -> Tuple[str, ...]:
@@ -120,6 +136,9 @@ def _check(opts: IdentifyOptions) -> Tuple[str, ...]:
             raise BagError(f'-o {opts.output} would overwrite (or write into) the input {given}')
     if opts.start is not None and opts.end is not None and opts.end <= opts.start:
         raise BagError(f'--end {opts.end} must be after --start {opts.start}')
+    delay = opts.effort_delay
+    if delay is not None and not abs(delay) <= MAX_EFFORT_DELAY:
+        raise BagError(f'--effort-delay must be within ±{MAX_EFFORT_DELAY:g} s, got {delay}')
     return terms
 
 
@@ -173,14 +192,23 @@ def _read(opts: IdentifyOptions, names) -> Tuple[List[Samples], List[Samples], L
     return fit, val, problems
 
 
+def _moving_speeds(model, limits) -> np.ndarray:
+    """Per joint the speed [rad/s | m/s] above which it counts as moving (MOVING_SPEED)."""
+    jtype = model.bodies.jtype
+    out = np.empty(model.nq)
+    for j, name in enumerate(model.joint_names):
+        out[j] = MOVING_SPEED[int(jtype[model.body_joints.index(name)])]
+        if name not in limits.missing:
+            out[j] = min(out[j], 0.02 * float(limits.velocity[j]))
+    return out
+
+
 def _moving_joints(fit: Samples, model, limits) -> Tuple[List[int], List[str]]:
     """Joints that move both ways in ≥ MOVING_SHARE of the samples, and warnings for the rest."""
-    jtype = model.bodies.jtype
     moving, warnings = [], []
+    speeds = _moving_speeds(model, limits)
     for j, name in enumerate(model.joint_names):
-        speed = MOVING_SPEED[int(jtype[model.body_joints.index(name)])]
-        if name not in limits.missing:
-            speed = min(speed, 0.02 * float(limits.velocity[j]))
+        speed = float(speeds[j])
         up = float(np.mean(fit.v[:, j] > speed))
         down = float(np.mean(fit.v[:, j] < -speed))
         if min(up, down) >= MOVING_SHARE:
@@ -191,6 +219,71 @@ def _moving_joints(fit: Samples, model, limits) -> Tuple[List[int], List[str]]:
                             f'{100 * MOVING_SHARE:.0f} % each way needed): its friction and '
                             'armature are left at the prior')
     return moving, warnings
+
+
+def _fitted_rows(parts: List[Samples], speeds: np.ndarray, half_window: float,
+                 skip_slow: bool) -> np.ndarray:
+    """
+    Return (N, n): whether joint j's row at a sample enters the fit.
+
+    Every row does but those within MAX_EFFORT_DELAY of the ends of its bag (where a delayed
+    effort would be extrapolated), and, with ``skip_slow``, those where the joint is slower
+    than its moving speed at some sample within the acceleration fit's window
+    (±``half_window``). When the motion answers the friction (a closed loop, a real drive),
+    the Coulomb term switches within milliseconds at a reversal: the acceleration fit smears
+    that step over its window, and a drive's stiction is least like the model there.
+    """
+    out = []
+    for part in parts:
+        fast = np.abs(part.v) > speeds if skip_slow else np.ones(part.v.shape, dtype=bool)
+        # A sample is slow if any sample within the window is: the window's extremes by index.
+        lo = np.searchsorted(part.t, part.t - half_window, side='left')
+        hi = np.searchsorted(part.t, part.t + half_window, side='right')
+        slow_before = np.vstack([np.zeros((1, fast.shape[1])),
+                                 np.cumsum(~fast, axis=0)])
+        keep = (slow_before[hi] - slow_before[lo]) == 0
+        inner = ((part.t >= part.t[0] + MAX_EFFORT_DELAY)
+                 & (part.t <= part.t[-1] - MAX_EFFORT_DELAY))
+        out.append(keep & inner[:, None])
+    return np.concatenate(out)
+
+
+def _delayed_rows(parts: List[Samples], X: np.ndarray, delay: float) -> np.ndarray:
+    """Return X (..., N, k), rows along axis −2 per part, linearly interpolated at t − delay."""
+    out, offset = np.empty_like(X), 0
+    for part in parts:
+        n = len(part)
+        at = np.clip(part.t - delay, part.t[0], part.t[-1])
+        hi = np.clip(np.searchsorted(part.t, at, side='right'), 1, n - 1)
+        span = part.t[hi] - part.t[hi - 1]
+        w = np.where(span > 0, (at - part.t[hi - 1]) / np.where(span > 0, span, 1.0), 0.0)
+        lo_rows, hi_rows = X[..., offset + hi - 1, :], X[..., offset + hi, :]
+        out[..., offset:offset + n, :] = lo_rows + w[:, None] * (hi_rows - lo_rows)
+        offset += n
+    return out
+
+
+def _search_delay(parts: List[Samples], A, known, rows, sigma, K, center) -> float:
+    """
+    Return the effort delay [s] with which the model explains the effort best (grid, golden).
+
+    The rows (smooth functions of the state) are shifted, not the effort: interpolating noisy
+    effort samples would average their noise and favour half-sample shifts.
+    """
+    effort = np.concatenate([p.effort for p in parts])
+
+    def value(delay: float) -> float:
+        A_d = _delayed_rows(parts, A, delay)
+        b = (effort - _delayed_rows(parts, known, delay)) * rows
+        H = sum((A_d[j] * (rows[:, j, None] / sigma[j] ** 2)).T @ A_d[j]
+                for j in range(A.shape[0]))
+        g = sum(A_d[j].T @ (b[:, j] / sigma[j] ** 2) for j in range(A.shape[0]))
+        d = float(np.sum(b * b / sigma ** 2))
+        return 0.5 * d + _quadratic_value(H, g, K, center)[0]
+
+    grid = np.linspace(-MAX_EFFORT_DELAY, MAX_EFFORT_DELAY, DELAY_GRID)
+    k = int(np.argmin([value(x) for x in grid]))
+    return _golden(value, grid[max(k - 1, 0)], grid[min(k + 1, DELAY_GRID - 1)], 10)
 
 
 def _unsaturated(design: Design, fit: Samples) -> List[str]:
@@ -233,8 +326,14 @@ def _weighted(per_joint: List[ident.Normal], sigma: np.ndarray) -> ident.Normal:
                         sum(n.count for n in per_joint))
 
 
-def _sigma(residual: np.ndarray, effort: np.ndarray) -> np.ndarray:
-    rms = np.sqrt(np.mean(residual ** 2, axis=0))
+def _sigma(residual: np.ndarray, effort: np.ndarray,
+           rows: Optional[np.ndarray] = None) -> np.ndarray:
+    """Return per joint the residual's RMS over its fitted ``rows`` (all if it has none)."""
+    if rows is not None:
+        rows = rows | ~rows.any(axis=0)
+        residual = residual * rows
+    count = residual.shape[0] if rows is None else rows.sum(axis=0)
+    rms = np.sqrt(np.sum(residual ** 2, axis=0) / np.maximum(count, 1))
     scale = np.sqrt(np.mean(effort ** 2, axis=0))
     return np.maximum(rms, np.maximum(1e-3 * scale, 1e-6 * max(float(scale.max()), 1e-6)))
 
@@ -376,21 +475,45 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
         raise BagError('nothing to identify: every joint barely moves (see the warnings)\n'
                        + '\n'.join(warnings))
     A, known, before = design.rows(fit)
-    b = fit.effort - known
+    lengths = [len(p) for p in fit_parts]
+    rows = _fitted_rows(fit_parts, _moving_speeds(model, limits), opts.accel_window,
+                        opts.skip_slow)
     sigma = _sigma(fit.effort - before, fit.effort)
-    per_fold = _fold_normals(A, b, [len(p) for p in fit_parts], FOLDS)
+    per_fold = _fold_normals(A, fit.effort - known, lengths, FOLDS)
     totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
               for j in range(model.nq)]
     prob = _problem(design, _weighted(totals, sigma), terms)
     has_blocks = len(prob.blocks) > 0
     K = ident.quadratic_prior(prob, SEARCH_GAMMA)
+    delay = opts.effort_delay
+    if delay is None:
+        delay = _search_delay(fit_parts, A, known, rows, sigma,
+                              ident.quadratic_prior(prob, DELAY_GAMMA), prob.x0)
+        notes.append(f'the effort lags the joint states by {delay * 1e3:.3g} ms (estimated '
+                     f'within ±{MAX_EFFORT_DELAY * 1e3:g} ms)')
+    if delay:
+        fit_parts = [p.delayed(delay) for p in fit_parts]
+        val_parts = [p.delayed(delay) for p in val_parts]
+        fit = Samples.stack(fit_parts)
+        A, known, before = design.rows(fit)
+    effort = fit.effort
+    b = effort - known
     if design.friction:
-        _search_scales(design, A, b, fit.v, sigma, totals, K, prob.x0)
-        per_fold = _fold_normals(A, b, [len(p) for p in fit_parts], FOLDS)
+        # On every row: the reversals are what shows the width of the Coulomb transition.
+        per_fold = _fold_normals(A, b, lengths, FOLDS)
         totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
                   for j in range(model.nq)]
+        _search_scales(design, A, b, fit.v, sigma, totals, K, prob.x0)
+    if opts.skip_slow:
+        notes.append(f'{100 * (1.0 - float(np.mean(rows))):.0f} % of the joint rows left out '
+                     f'of the fit (--skip-slow): within {opts.accel_window * 1e3:g} ms of the '
+                     'joint slower than its moving speed, or at the ends of a bag')
+    A_fit, b_fit = A * rows.T[:, :, None], b * rows
+    per_fold = _fold_normals(A_fit, b_fit, lengths, FOLDS)
+    totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
+              for j in range(model.nq)]
     x_quad = ident.solve_quadratic(_weighted(totals, sigma), K, prob.x0)
-    sigma = _sigma(b - (A @ x_quad).T, fit.effort)
+    sigma = _sigma(b - (A @ x_quad).T, effort, rows)
     total = _weighted(totals, sigma)
     gamma = None
     if has_blocks:
@@ -407,7 +530,7 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
     notes += more_notes
     params = design.parameters(x, source=opts.output)
     _write(params, opts.output)
-    fit_stats = _stats(_timeline(fit_parts), fit.effort, before, design.predict(A, known, x))
+    fit_stats = _stats(_timeline(fit_parts), effort, before, design.predict(A, known, x))
     val_stats = None
     if val_parts:
         val = Samples.stack(val_parts)
@@ -420,7 +543,7 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
     return IdentifyResult(joint_names=model.joint_names, identified=terms, parameters=params,
                           fit=fit_stats, validation=val_stats, condition_number=cond,
                           output=opts.output, warnings=warnings, notes=notes, gamma=gamma,
-                          payload=payload, problems=problems)
+                          payload=payload, problems=problems, effort_delay=delay)
 
 
 def _write(params, path: str) -> None:

@@ -39,6 +39,21 @@ class Samples:
         return Samples(self.bag, self.t[mask], self.q[mask], self.v[mask], self.a[mask],
                        self.effort[mask])
 
+    def delayed(self, delay: float) -> 'Samples':
+        """
+        Return these samples with each effort paired with the state ``delay`` [s] before it.
+
+        The states (q, v, a) are interpolated linearly at t − delay, held at the ends; the
+        effort samples, their noise untouched, and the stamps stay.
+        """
+        at = self.t - delay
+
+        def shift(x: np.ndarray) -> np.ndarray:
+            return np.column_stack([np.interp(at, self.t, x[:, j]) for j in range(x.shape[1])])
+
+        return Samples(self.bag, self.t, shift(self.q), shift(self.v), shift(self.a),
+                       self.effort)
+
     @staticmethod
     def stack(parts: Sequence['Samples']) -> 'Samples':
         """Return the samples of several bags one after the other (times kept per bag)."""

@@ -26,7 +26,7 @@ def to_json(result: IdentifyResult) -> dict:
     return {'joint_names': list(result.joint_names), 'identified': list(result.identified),
             'fit': _set_json(result.fit), 'validation': _set_json(result.validation),
             'condition_number': float(cond) if np.isfinite(cond) else None,
-            'output': result.output}
+            'output': result.output, 'effort_delay': result.effort_delay}
 
 
 def json_text(result: IdentifyResult) -> str:

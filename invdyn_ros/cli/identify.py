@@ -11,6 +11,16 @@ from invdyn_ros.bag.identify import DEFAULT_TERMS, identify, IdentifyOptions, TE
 from invdyn_ros.errors import InvdynError
 
 
+def _delay(text: str) -> Optional[float]:
+    """Parse --effort-delay: seconds, or auto (None: estimated)."""
+    if text == 'auto':
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected seconds or auto, got {text!r}') from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the command line parser of invdyn_identify."""
     p = argparse.ArgumentParser(
@@ -38,6 +48,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--joint-states-topic', default='/joint_states')
     p.add_argument('--accel-window', type=float, default=DEFAULT_HALF_WINDOW, metavar='S',
                    help='half width of the velocity fit window [s] (default %(default)s)')
+    p.add_argument('--effort-delay', type=_delay, default=0.0, metavar='S|auto',
+                   help='delay of the measured effort behind the joint states [s] (a drive that '
+                   'reports the torque of the last control period: about one period), or auto '
+                   'to estimate it within ±5 ms; auto trades against free inertial parameters '
+                   '(default %(default)s)')
+    p.add_argument('--skip-slow', action='store_true',
+                   help='leave each joint out of the fit within the acceleration window of its '
+                   'slow samples (near reversals: closed-loop or real-drive data, where the '
+                   'Coulomb switch shows in the motion)')
     p.add_argument('--json', action='store_true', help='print one JSON object instead')
     p.add_argument('--plot', metavar='FILE.png', help='write measured vs model plots')
     return p
@@ -53,7 +72,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         identify=tuple(t.strip() for t in args.identify.split(',') if t.strip()),
         validate=tuple(args.validate), validate_fraction=args.validate_fraction,
         model_params=args.model_params, joint_states_topic=args.joint_states_topic,
-        accel_window=args.accel_window)
+        accel_window=args.accel_window, effort_delay=args.effort_delay,
+        skip_slow=args.skip_slow)
     try:
         result = identify(opts)
     except InvdynError as err:

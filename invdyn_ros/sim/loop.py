@@ -317,13 +317,22 @@ def experiment(urdf_path: Path, workdir: Path, domain_id: int,
     identified = workdir / 'identified.yaml'
     _run(console('invdyn_identify') + [
         '--urdf', str(urdf_path), '--identify', 'friction,armature,payload', '--tip-link',
-        TRUE_ROBOT_PAYLOAD[0], '--start', '2.0', '-o', str(identified),
+        TRUE_ROBOT_PAYLOAD[0], '--start', '2.0', '--effort-delay', 'auto', '--skip-slow',
+        '-o', str(identified),
         str(workdir / 'excitation_bag')], 'identify', workdir)
     trial = Trial('real: pd+full (identified)', 'full', node_parameters_file=str(identified),
                   sim=real)
     rows[trial.name] = run_trial(_named(trial), urdf, check, workdir, domain_id)
     return {'trials': rows, 'parameters': compare_parameters(identified),
-            'identified': str(identified)}
+            'identified': str(identified), 'effort_delay': _effort_delay(workdir / 'identify.log')}
+
+
+def _effort_delay(log: Path) -> float:
+    """Return the effort delay [s] invdyn_identify's report in ``log`` states."""
+    text = log.read_text(encoding='utf-8')
+    marker = 'the effort lags the joint states by '
+    start = text.index(marker) + len(marker)
+    return float(text[start:text.index(' ms', start)]) * 1e-3
 
 
 def _named(trial: Trial) -> Trial:
@@ -359,6 +368,8 @@ def table(result: Dict[str, Any]) -> str:
         for t, i in zip(row['true'], row['identified']):
             cells.append(f'{t:.3f}/{i:.3f} ({(i - t) / t * 100:+.1f}%)')
         lines.append(f'{row["joint"]:8} {cells[0]:>32} {cells[1]:>24} {cells[2]:>24}')
+    lines.append(f'effort delay found: {result["effort_delay"] * 1e3:.3g} ms (the sim reports '
+                 'as effort the torque of the step before each state)')
     return '\n'.join(lines)
 
 

@@ -255,12 +255,14 @@ class SimNode(Node):
     def _publish(self, stamp_ns: int, q: np.ndarray, v: np.ndarray, effort: np.ndarray) -> None:
         out = self._state_msg
         out.position[:], out.velocity[:], out.effort[:] = q, v, effort
-        if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=_stamp(stamp_ns)))
         self._sent[stamp_ns] = time.monotonic_ns()
         if len(self._sent) > ANSWERS_KEPT:
             self._sent.pop(next(iter(self._sent)))
         self._state_pub.publish(out.message(stamp_ns))
+        # The state first: its answer's round trip starts here; /clock consumers only need
+        # the time before the next state.
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=_stamp(stamp_ns)))
 
     def _answered(self, stamp: int, commands_before: int) -> bool:
         """Whether the lock-step answer to state ``stamp`` is in (call with _cond held)."""
@@ -309,7 +311,8 @@ class SimNode(Node):
                         else 'missed'] += 1
         return answer if answered else (latest if self._awaited == 'feedforward' else None)
 
-    def _torque(self, stamp: int, q: np.ndarray, feedforward: Optional[np.ndarray]) -> np.ndarray:
+    def _torque(self, q: np.ndarray, q_d: np.ndarray, v_d: np.ndarray,
+                feedforward: Optional[np.ndarray]) -> np.ndarray:
         """Return the torque held over the step; the robot adds the PD's −kd·v."""
         with self._cond:
             command = self._command
@@ -317,7 +320,6 @@ class SimNode(Node):
         if feedforward is not None:
             tau += feedforward
         if self.settings.controller == 'pd':
-            q_d, v_d = self.tracker.desired(stamp)
             tau += pd_held_torque(self._kp, self._kd, q_d, v_d, q)
         return tau
 
@@ -354,6 +356,13 @@ class SimNode(Node):
             if k == 0 and (self._awaited is not None or s.wait_for_trajectory):
                 self._hold_first(stamp, commands_before, q, v, applied)
                 deadline = time.monotonic_ns()   # the clock starts once the run may
+            # Bookkeeping while the answer is on its way: the publish above comes first.
+            q_d, v_d = self.tracker.desired(stamp)
+            if self.tracker.active(stamp):
+                self.tracking.add(stamp, q_d - q)
+            if time.monotonic() >= next_report:
+                next_report += REPORT_PERIOD
+                self.get_logger().info(self.summary())
             if s.clock == 'lock_step':
                 feedforward = self._wait_lock_step(stamp, commands_before)
             else:
@@ -365,15 +374,9 @@ class SimNode(Node):
                     self.counts['overruns'] += 1
                     deadline = time.monotonic_ns()
                 feedforward = self._take_real_time(stamp, commands_before)
-            held = self._torque(stamp, q, feedforward)
-            if self.tracker.active(stamp):
-                self.tracking.add(stamp, self.tracker.desired(stamp)[0] - q)
-            applied = robot.step(held)
+            applied = robot.step(self._torque(q, q_d, v_d, feedforward))
             self.counts['steps'] += 1
             k += 1
-            if time.monotonic() >= next_report:
-                next_report += REPORT_PERIOD
-                self.get_logger().info(self.summary())
         self.get_logger().info(f'done: {self.summary()}')
         if s.report_file:
             self.write_report(s.report_file)

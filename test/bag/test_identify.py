@@ -22,7 +22,8 @@ from tools.pin_oracle import URDF_DIR
 
 URDF = str(URDF_DIR / 'arm7.urdf')
 XML = (URDF_DIR / 'arm7.urdf').read_text()
-JSON_KEYS = {'joint_names', 'identified', 'fit', 'validation', 'condition_number', 'output'}
+JSON_KEYS = {'joint_names', 'identified', 'fit', 'validation', 'condition_number', 'output',
+             'effort_delay'}
 
 
 @pytest.fixture(scope='module')
@@ -253,3 +254,39 @@ def test_output_never_replaces_an_input(bags, tmp_path, capsys):
         rc = main([str(bags[0]), '--urdf', str(urdf), '-o', str(out), '--identify', 'friction'])
         assert rc == 2 and 'would overwrite' in capsys.readouterr().err
     assert urdf.read_text() == XML
+
+
+def test_an_effort_delay_is_estimated_and_taken_out(robot, tmp_path):
+    """
+    A drive whose effort lags its joint states by 3 ms (1.5 samples at 500 Hz).
+
+    With --effort-delay auto the delay is found within 0.6 ms (measured 0.3 ms: it trades a
+    little against the free inertial parameters) and friction and armature are recovered
+    within 10 %; with no delay assumed the same fit is worse.
+    """
+    bag = tmp_path / 'lagging'
+    make_identification_bag(bag, XML, robot, duration=20.0, seed=0, effort_delay=0.003)
+    worst = {}
+    for delay in (None, 0.0):
+        out = tmp_path / f'{delay}.yaml'
+        result = identify(IdentifyOptions(bags=(str(bag),), urdf=URDF, output=str(out),
+                                          identify=('friction', 'armature', 'inertial'),
+                                          effort_delay=delay))
+        params = ModelParameters.from_yaml(out)
+        worst[delay] = max(
+            max(abs(params.joints[n].friction.coulomb / robot.coulomb[j] - 1),
+                abs(params.joints[n].friction.viscous / robot.viscous[j] - 1),
+                abs(params.joints[n].armature / robot.armature[j] - 1))
+            for j, n in enumerate(result.joint_names))
+        if delay is None:
+            assert abs(result.effort_delay - 0.003) <= 0.6e-3, result.effort_delay
+            assert any('the effort lags the joint states by' in n for n in result.notes)
+    assert worst[None] <= 0.10, worst
+    assert worst[None] < worst[0.0], worst
+
+
+def test_effort_delay_out_of_range_is_refused(bags, tmp_path, capsys):
+    rc = main([str(bags[0]), '--urdf', URDF, '-o', str(tmp_path / 'p.yaml'),
+               '--effort-delay', '0.02'])
+    assert rc == 2
+    assert '--effort-delay must be within' in capsys.readouterr().err

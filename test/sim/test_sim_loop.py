@@ -102,20 +102,19 @@ def test_identification_loop_recovers_friction_and_armature(tmp_path):
     """
     The whole of ``make sim``: excite, simulate, record, identify, load, track.
 
-    Friction is judged as the torque it gives over the speeds the excitation reaches (0.05 to
-    1.5 rad/s), where Coulomb and viscous coefficients trade against each other: within 10 %
-    (measured: 7.4 % at worst, joint6, whose viscous term absorbs part of the payload's
-    rotational inertia); armature within 15 % (measured 11 %). Tracking with the identified
+    invdyn_identify runs with ``--effort-delay auto --skip-slow`` (the sim's effort is the
+    torque of the step before each state; its Coulomb switch at reversals shows in the motion).
+    Every Coulomb, viscous and armature value within 5 % of the simulated one (measured: 3 % at
+    worst, joint2's armature); the effort delay found within a quarter period of the step's
+    (measured 0.80 ms against 1 ms: a quarter of the error is the acceleration fit's, which
+    pairs an Euler step's acceleration with the mid-step). Tracking with the identified
     parameters: at most 0.1 of the URDF's error (measured 0.019).
     """
     result = loop.experiment(URDF, tmp_path, DOMAIN, budget=5.0)
-    speeds = np.linspace(0.05, 1.5, 50)
     for row in result['parameters']:
-        (c, b, a), (c_id, b_id, a_id) = row['true'], row['identified']
-        true = c * np.tanh(speeds / 0.01) + b * speeds
-        found = c_id * np.tanh(speeds / 0.01) + b_id * speeds
-        assert np.max(np.abs(found - true) / true) <= 0.10, row
-        assert abs(a_id - a) <= 0.15 * a, row
+        true, found = np.array(row['true']), np.array(row['identified'])
+        assert np.all(np.abs(found - true) <= 0.05 * true), row
+    assert abs(result['effort_delay'] - 1e-3) <= 0.25e-3, result['effort_delay']
     rms = {name: loop.overall(rep)['rms'] for name, rep in result['trials'].items()}
     assert rms['real: pd+full (identified)'] <= 0.1 * rms['real: pd+full (URDF)'], rms
     assert rms['pd+full'] <= 0.01 * rms['pd'], rms
