@@ -21,11 +21,11 @@ export ROS_DOMAIN_ID ?= 61
 export PYTHONUNBUFFERED := 1
 
 NUMPY1_VENV ?= .venv-numpy1
-NUMPY1_TESTS := test/core test/description test/lint/test_readme.py test/bag/test_bag_accel.py \
+NUMPY1_TESTS := test/core test/description test/lint/test_docs.py test/bag/test_bag_accel.py \
 	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
 	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo sim bench bags lint mutate clean
+.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo sim bench bags lint mutate docs generate clean
 
 venv: $(STAMP)
 
@@ -86,6 +86,15 @@ demo: $(STAMP)
 # The closed loop on the bundled arm (invdyn_sim + invdyn_node, lock-step): the tracking table
 # of PD alone, PD + gravity, PD + full feed-forward, and URDF vs identified parameters on a
 # simulated arm with friction, armature and a payload; the plot goes to out/.
+# config/invdyn.yaml and the manual's parameter tables, from the parameter declarations.
+generate: $(STAMP)
+	$(PY) -m invdyn_ros.cli.generate_docs
+
+# The manual (doc/, Sphinx + MyST, the API reference by autodoc): any warning fails the build.
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -q -b html doc out/docs
+	@echo "make docs: out/docs/index.html ($$(ls out/docs/*.html | wc -l) pages)"
+
 sim: $(STAMP)
 	$(PY) -m invdyn_ros.sim.loop --plot out/sim_tracking.png
 

@@ -30,7 +30,7 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!-- invdyn_excite: the optimiser. (pip threadpoolctl, optional, keeps identification BLAS single-threaded.) -->
   <exec_depend>python3-scipy</exec_depend>
-  <!-- Not in rosdep's base keys: install with pip on a Jazzy machine (see README). -->
+  <!-- Not in rosdep's base keys: install with pip on a Jazzy machine (see doc/install.md). -->
   <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>

@@ -1,95 +1,147 @@
-# invdyn_node (node name: inverse_dynamics): the defaults, fit for any robot. The robot-specific
-# lines are commented out; config/arm7.yaml fills them in for the bundled urdf/arm7.urdf.
-# ROS 2 parameter files are typed: write doubles as 0.0, not 0, or the node refuses to start.
+# invdyn_node (node name: inverse_dynamics): the defaults, fit for any robot; robot-specific
+# examples are commented out (config/arm7.yaml fills them in for urdf/arm7.urdf). ROS 2
+# parameter files are typed: write doubles as 0.0, not 0, or the node refuses to start.
+#
+# Generated from invdyn_ros/live/settings.py (python -m invdyn_ros.cli.generate_docs): edit
+# the declaration there, not this file.
 /**/inverse_dynamics:
   ros__parameters:
-    # URDF text. Left out (empty), the node waits for the robot_description topic, latched by
-    # robot_state_publisher. launch/invdyn.launch.py sets it from its `urdf` argument.
-    # robot_description: ""
 
-    # Base frame: gravity is expressed in it and only the links below it are modelled.
-    # "" = the URDF root.
-    base_link: ""
-    # base_link: link0
-    # The link that exerts tip_wrench on the environment and carries the payload. "" = none
-    # (tip_wrench is then refused, and a payload cannot be set).
-    tip_link: ""
-    # tip_link: tool0
-    # Gravitational acceleration [m/s^2] in base_link (here: mounted upright).
-    gravity: [0.0, 0.0, -9.81]
-    # true: a URDF inertia that is not positive semi-definite beyond rounding is refused (the
-    # node does not start). false: it is replaced by the nearest valid inertia, with a warning
-    # naming the link (logged once, and listed in /diagnostics).
+    # URDF text of the robot. Empty: wait for the robot_description topic (std_msgs/String,
+    # transient local). A new value is built off the torque path and swapped in; one that does not
+    # load is refused (the set fails with the reason) and the running model stays. Set and emptied
+    # again, the parameter's model stays until the topic publishes a new description.
+    # robot_description: ''
+
+    # Link whose frame is the fixed base: gravity is expressed in it and only the subtree below it
+    # is modelled. Empty: the URDF root link. Read-only.
+    base_link: ''
+    # base_link: 'link0'
+
+    # Which later robot descriptions (topic or parameter) replace the running model: any;
+    # same_joints (the default): only one with the same joint names, types and order (a new tool,
+    # payload or inertia), others refused; first: none, the first model stays for the node's life,
+    # as ros2_control's controller manager does. A refusal is counted
+    # (robot_description/not_allowed), logged as an error and shown in /diagnostics, and a refused
+    # set fails with the reason; every model installed is logged with its source and the
+    # description's sha256. (any or same_joints or first) Read-only.
+    description_updates: 'same_joints'
+
+    # Published torques against each joint's URDF <limit effort> (none or 0: no limit): off; warn
+    # (the default): answers over a limit are counted per joint in /diagnostics (WARN) and logged
+    # at most once a second; clamp: also saturated at the limit (the effort command too; the
+    # observer works on the measured effort, untouched). The counts start over with each model
+    # installed. (off or warn or clamp) Read-only.
+    effort_limits: 'warn'
+
+    # true: a URDF inertia that is not positive semi-definite beyond rounding is refused. false: it
+    # is replaced by the nearest valid inertia (negative principal moments set to zero), with a
+    # warning naming the link (doc/urdfs.md). Read-only.
     strict_inertia: true
-    # Which later descriptions may replace the model: any | same_joints (same joint names,
-    # types and order: a new tool, payload or inertia) | first (the first model stays).
-    description_updates: same_joints
-    # Torques over a joint's URDF <limit effort>: off | warn (counted in /diagnostics, logged)
-    # | clamp (also saturated at the limit).
-    effort_limits: warn
 
-    # Order of the torques in feedforward_torques and in the effort commands. Every name must
-    # be a model joint; left out, the model order.
-    # joints: [joint1, joint2, joint3, joint4, joint5, joint6, joint7]
-    # Also publish std_msgs/Float64MultiArray in `joints` order here, for a ros2_control
-    # effort_controllers/JointGroupEffortController named effort_controller. "" = off.
-    effort_command_topic: ""
-    # effort_command_topic: /effort_controller/commands
+    # Link the tip wrench acts on and the payload is fixed to. Empty: none (tip_wrench messages are
+    # then refused). Read-only.
+    tip_link: ''
+    # tip_link: 'tool0'
 
-    # Inputs older than this [s] count as absent: zero desired acceleration, zero tip wrench.
+    # Gravitational acceleration [m/s^2] in the base_link frame. (3 finite numbers) Read-only.
+    gravity: [0.0, 0.0, -9.81]
+
+    # Order of the joints in the outputs (feedforward_torques, effort commands); every name must be
+    # a model joint; a subset of them is allowed. Unset or empty: the model joint order. (no
+    # duplicates) Read-only.
+    # joints: ['joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6', 'joint7']
+
+    # When set, also publish the torques as std_msgs/Float64MultiArray on this topic in `joints`
+    # order, e.g. /effort_controller/commands of a JointGroupEffortController. Read-only.
+    effort_command_topic: ''
+    # effort_command_topic: '/effort_controller/commands'
+
+    # Desired accelerations older than this [s] (since receipt) count as absent (zero). Range [0,
+    # 60].
     acceleration_timeout: 0.1
+
+    # A tip wrench older than this [s] (since receipt) counts as absent (zero). Range [0, 60].
     wrench_timeout: 0.1
 
-    # measured: torques at the joint state's (q, v) with the desired accelerations. desired:
-    # at (q_d, v_d, a_d) of the trajectory on desired_accelerations, sampled at each joint
-    # state's stamp (the measured state when the trajectory has no positions and velocities).
-    feedforward_state: measured
-    # Model joints outside `joints` (a gripper on its own publisher) keep their latest
-    # joint_states value this long [s] for messages that lack them; older: missing_joint.
-    joint_state_hold: 0.5
-    # geometry_msgs/Vector3Stamped gravity [m/s^2] (frame base_link or a link fixed to it)
-    # replacing the gravity parameter from its first message on. "" = off.
-    gravity_topic: ""
-    # gravity_topic: /imu/gravity
-    # Silence [s] on gravity_topic after which /diagnostics warns "gravity stale since ...";
-    # the last vector stays in use. 0.0 = never reported stale.
-    gravity_timeout: 1.0
-
-    # A load rigidly attached to tip_link (settable at runtime with `ros2 param set`).
-    # mass [kg]; com [m] in the tip_link frame; inertia [kg m^2] ixx ixy ixz iyy iyz izz about
-    # the CoM, tip_link axes. Zero mass and inertia: no payload.
     payload:
+      # Mass [kg] of a load rigidly attached to tip_link; 0 with zero inertia: no payload. Range
+      # [0, 1000].
       mass: 0.0
+      # Centre of mass [m] of the payload in the tip_link frame. (3 finite numbers, each within
+      # +-10 m)
       com: [0.0, 0.0, 0.0]
+      # Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes. A bad set is
+      # refused with the reason and the old payload stays; set mass, com and inertia together with
+      # set_parameters_atomically. (6 finite numbers within +-1e+06, symmetric positive
+      # semi-definite)
       inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
-    # Joint friction, armature and link inertials from a model-parameters file
-    # (invdyn_model_parameters: 1, e.g. written by invdyn_identify). "" = none. Settable at
-    # runtime: the new file is applied off the torque path, a bad one refused (the old stays).
-    model_parameters_file: ""
-    # model_parameters_file: /path/to/robot_params.yaml
-    # Directories (absolute) the file must lie in, links resolved; unset = any. Read-only.
-    # Whatever this says, only a regular file of at most 1 MiB is read.
-    # model_parameters_dirs: [/opt/robot/params]
-    # true: also read friction from the URDF's <dynamics damping friction> and armature from
-    # Drake's rotor tags (many URDFs carry simulation values there); the file overrides them.
-    use_urdf_dynamics: false
-    # Friction evaluated at the measured velocity, or "desired" (the sampled trajectory's).
-    friction_velocity: measured
-    # What the published torque sums (any non-empty subset). [gravity]: pure gravity
-    # compensation; [gravity, friction]: the "transparent arm".
-    feedforward_terms: [inertial, coriolis, gravity, tip_wrench, friction]
+    # State the torques are computed at: 'measured' (the joint state's q, v with the desired
+    # accelerations) or 'desired' (q_d, v_d, a_d of the trajectory on desired_accelerations,
+    # sampled at the joint state stamp; the measured state where the trajectory has no positions
+    # and velocities, and /diagnostics says so). ('measured' or 'desired')
+    feedforward_state: 'measured'
 
-    # The momentum observer (all off by default): external joint torques estimated from the
-    # measured effort of joint_states, published on external_torques (and external_wrench
-    # with a tip_link), collision events on `collision`. gain K [1/s] and collision_threshold
-    # [N m | N]: one value for all joints, or one per joint in `joints` order (then `joints`
-    # must list every model joint); threshold 0 = no collision detection for that joint.
+    # Model joints outside `joints` that a joint_states message lacks take the latest value seen on
+    # joint_states within this [s] (velocity zero when none was given); older or never seen: the
+    # message is refused (missing_joint). Range [0, 60].
+    joint_state_hold: 0.5
+
+    # When set, gravity [m/s^2] is taken from geometry_msgs/Vector3Stamped on this topic (frame_id
+    # base_link or a link fixed to it, "" = base_link) instead of the gravity parameter, from its
+    # first accepted message on. Empty: off. Read-only.
+    gravity_topic: ''
+    # gravity_topic: '/imu/gravity'
+
+    # A gravity_topic silent for longer than this [s] is reported stale (diagnostics WARN); the
+    # last accepted vector stays in use. 0: never reported stale. Range [0, 60].
+    gravity_timeout: 1.0
+
     observer:
+      # true: run the momentum observer on the measured effort of joint_states and publish
+      # external_torques (and external_wrench with a tip_link) and collision events. Read-only.
       enabled: false
+      # Observer gain K [1/s]: one value for every joint or one per joint in `joints` order (then
+      # `joints` must name every model joint, or the start, or the reload, is refused naming the
+      # parameter). The estimate is the external torque through K/(s + K): time constant 1/K. (1 or
+      # one per joint, finite, > 0) Read-only.
       gain: [50.0]
+      # Collision threshold [N m | N] on |external torque|, one value for every joint or one per
+      # joint in `joints` order; 0 = no collision detection for that joint. (1 or one per joint,
+      # finite, >= 0) Read-only.
       collision_threshold: [0.0]
 
-    # true: a managed (lifecycle) node, started unconfigured: configure (loads the model from
-    # robot_description) and activate it through its lifecycle services. Read at start only.
+    # true: run invdyn_node as a managed (lifecycle) node: no subscriptions until configured and
+    # activated through the lifecycle services. Read at start only. Read-only.
     managed: false
+
+    # Path of a model-parameters file (invdyn_model_parameters: 1): joint friction, armature and
+    # link inertials, applied to the model. Empty: none. A new value (or the same one set again) is
+    # read and applied off the torque path; a file that does not load is refused (the set fails
+    # with the reason) and the running model stays. Other parameter changes reuse the file as read.
+    model_parameters_file: ''
+    # model_parameters_file: '/path/to/robot_params.yaml'
+
+    # Directories (absolute paths) a model_parameters_file must lie in, symbolic links resolved;
+    # unset: any. Read at start only, so that whoever may set parameters cannot widen it. Whatever
+    # the setting, only a regular file of at most 1 MiB that has a top-level
+    # invdyn_model_parameters line is read, on a thread of its own for at most 2 s, and a refusal
+    # quotes nothing of it. (absolute paths) Read-only.
+    # model_parameters_dirs: ['/opt/robot/params']
+
+    # true: take joint friction from the URDF <dynamics damping friction> and armature from Drake's
+    # rotor tags; model_parameters_file overrides them joint by joint. Read-only.
+    use_urdf_dynamics: false
+
+    # Velocity the friction is evaluated at: measured (the joint state) or desired (the sampled
+    # trajectory, while a multi-point one with positions and velocities is active and not stale;
+    # otherwise the measured one). Independent of feedforward_state. (measured or desired)
+    friction_velocity: 'measured'
+
+    # What the published torque sums: inertial (M a, armature included), coriolis, gravity,
+    # tip_wrench, friction. [gravity]: gravity compensation; [gravity, friction]: a transparent
+    # arm. An unknown or repeated name, or none, is refused at start (exit 1) and on set (the old
+    # terms stay). (a non-empty subset of inertial, coriolis, gravity, tip_wrench, friction, no
+    # duplicates)
+    feedforward_terms: ['inertial', 'coriolis', 'gravity', 'tip_wrench', 'friction']

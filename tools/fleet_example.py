@@ -1,12 +1,13 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-The README's fleet example: ten nights of one arm's logs, one of them corrupt, checked at once.
+The manual's fleet example (doc/fleet.md): ten nights of one arm's logs, one of them corrupt, checked at once.
 
 Bags come from the fleet tests' generator (test/support/bagfactory.nightly_bag): the same 5 s
 test motion of arm7 at 500 Hz each night, efforts from Pinocchio plus a viscous friction on
 joint2 that grows by 0.5 N m s/rad a night and a Coulomb friction on joint4 that grows by 0.3 N m
-a night. Writes out/fleet_example/logs/, prints the summary table and writes docs/fleet_trend.png
-with each bag's identified friction (--trend-identify). Usage: `python -m tools.fleet_example`.
+a night. Writes out/fleet_example/logs/, prints the summary table and writes
+doc/figures/fleet_trend.png with each bag's identified friction (--trend-identify). Usage:
+`python -m tools.fleet_example`.
 """
 from pathlib import Path
 import shutil
@@ -35,7 +36,7 @@ def main() -> int:
     mcap.write_bytes(mcap.read_bytes()[:4000])  # cut short before the first joint state
     (ROOT / 'docs').mkdir(exist_ok=True)
     return check_main([str(logs.relative_to(ROOT)), '--jobs', '2', '--trend',
-                       str(Path('docs') / 'fleet_trend.png'), '--trend-identify'])
+                       str(Path('doc') / 'figures' / 'fleet_trend.png'), '--trend-identify'])
 
 
 if __name__ == '__main__':

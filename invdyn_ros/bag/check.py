@@ -80,7 +80,7 @@ class CheckOptions:
     observer_gain: Any = DEFAULT_GAIN
     """K [1/s], one value or one per model joint (the node's observer.gain)."""
     collision_threshold: Any = 0.0
-    """|r| [N m | N] flagged as a collision, one value or one per joint; 0 = off."""
+    """The ``|r|`` [N m | N] flagged as a collision, one value or one per joint; 0 = off."""
     external_topic: str = OBSERVER_TOPIC
 
 

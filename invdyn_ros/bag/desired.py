@@ -2,7 +2,7 @@
 """
 invdyn_check's desired inputs from a trajectory_msgs/JointTrajectory topic, as invdyn_node's.
 
-Messages (issue 9), joint_names in any order, matched to the model by name (names that are not
+Messages: joint_names in any order, matched to the model by name (names that are not
 model joints are ignored; model joints a message does not name get zero acceleration and keep
 their measured position and velocity):
 
@@ -189,7 +189,7 @@ class Tracker:
 
     def _one_point(self, held: Any, rest: np.ndarray, stamp: np.ndarray, log: np.ndarray,
                    q: np.ndarray, v: np.ndarray, by_stamp: bool, out: tuple) -> tuple:
-        """Pair joint states ``rest`` with the one-point rows as before; fill ``out`` (a, q, v)."""
+        """Pair joint states ``rest`` with the one-point rows (latest not after); fill ``out``."""
         a, q_out, v_out = out
         values = held.values
         ones = np.flatnonzero(~values['is_trajectory'])

@@ -67,7 +67,7 @@ def expand(arguments: Sequence[str]) -> tuple[list[str], bool]:
     Turn BAG arguments (bags, directories of bags, globs) into bag paths, in argument order.
 
     Returns (paths, single): `single` when the one argument given names one bag itself (or
-    nothing at all), the case reported as before, as one object. A glob or a directory that
+    nothing at all), the case reported as for one bag, as one object. A glob or a directory that
     holds no bag yields its argument, left for the check to report as failed.
     """
     if len(arguments) == 1 and not glob.has_magic(arguments[0]) and (

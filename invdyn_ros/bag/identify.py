@@ -2,7 +2,7 @@
 """
 invdyn_identify: friction, armature, inertial or payload parameters from bags with measured effort.
 
-The procedure (README, "Identification"): τ_measured = known + A x + noise, linear in the
+The procedure (doc/identification.md): τ_measured = known + A x + noise, linear in the
 unknowns x (:mod:`invdyn_ros.bag.identify_design`); rows weighted by 1/σ_j per joint (σ_j from
 the start model's residual, then from a first fit); the delay of the measured effort behind the
 joint states, and the Coulomb velocity_scale of each joint, by 1-D searches (a grid, refined by

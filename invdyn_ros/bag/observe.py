@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_check --observer: the node's momentum observer run over a bag's joint states (issue 14).
+invdyn_check --observer: the node's momentum observer run over a bag's joint states.
 
 The observer is :class:`invdyn_ros.live.observer.MomentumObserver` (what invdyn_node runs), fed
 every joint state in bag order — the order a subscriber receives them — with its measured

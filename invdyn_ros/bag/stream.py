@@ -147,11 +147,11 @@ class Pass:
         self.start = getattr(args, 'start', None)
         self.end = getattr(args, 'end', None)
         self.first_js: Optional[tuple] = None  # (stamp, log) [ns] of the first joint state
-        self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's (issue 9)
+        self.desired: Optional[desired.Tracker] = None  # a JointTrajectory topic's
         if plan.accel_topic and reader.topics[plan.accel_topic].msgtype == msgs.JOINT_TRAJECTORY:
             self.desired = desired.Tracker(self.names, plan.accel_topic, args.accel_timeout,
                                            args.feedforward_state)
-        self.observer: Optional[observe.Observation] = None  # --observer (issue 14)
+        self.observer: Optional[observe.Observation] = None  # --observer
         if args.observer:
             self.observer = observe.Observation(plan.model, args.observer_gain,
                                                 args.collision_threshold,

@@ -2,7 +2,7 @@
 """
 invdyn_check: the command line of the offline bag check (exit 0 checked, 2 bad input).
 
-One bag reports as before (a per-joint table, or one JSON object); several bags, a glob or a
+One bag reports on its own (a per-joint table, or one JSON object); several bags, a glob or a
 directory of bags give one summary table (or a JSON list), checked on --jobs local processes or
 on a Ray cluster (--ray).
 """
@@ -204,7 +204,7 @@ def _usage_error(args) -> Optional[str]:
 
 
 def _single(item: dict, args) -> int:
-    """Report one bag as before: its table or one JSON object; exit 2 if it failed."""
+    """Report one bag on its own: its table or one JSON object; exit 2 if it failed."""
     from invdyn_ros.bag import report
     if item['error']:
         print(f'invdyn_check: {item["error"]}', file=sys.stderr)

@@ -128,7 +128,7 @@ def padded_prior(pi: ArrayLike, spread: float = 1e-3, min_radius: float = 0.01) 
     Return π itself when its pseudo-inertia is ≻ 0, else π plus a small sphere that makes it so.
 
     A point mass or a flat body (a URDF's zero inertia) has J ⪰ 0 but singular, and the log-det
-    prior needs J ≻ 0: a solid ball of mass ``spread``·m and radius max(min_radius, |c|) [m] is
+    prior needs J ≻ 0: a solid ball of mass ``spread``·m and radius max(min_radius, ‖c‖) [m] is
     added at the CoM (which does not move).
     """
     pi = np.asarray(pi, dtype=float)

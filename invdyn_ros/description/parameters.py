@@ -2,7 +2,7 @@
 """
 The model-parameters file: joint friction, rotor inertia (armature) and link inertials.
 
-A YAML file of format version 1 (see README, "Friction and armature")::
+A YAML file of format version 1 (see doc/parameters_file.md)::
 
     invdyn_model_parameters: 1
     robot: panda

@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_node's held inputs of issue 9: trajectories, held joint values and live gravity.
+invdyn_node's held inputs: trajectories, held joint values and live gravity.
 
 The torque path (:mod:`invdyn_ros.live.torque_path`) keeps what it accepted here and reads it
 per joint state:

@@ -6,7 +6,7 @@ Each input topic's message layout is walked once (:mod:`invdyn_ros.live.cdr`, ev
 checked) and cached per configuration (``Config.js_layouts``, ``acc_layouts``,
 ``wrench_layouts``) together with what follows from it: the joint-name plan, or the refusal the
 layout earns (a repeated or missing name, arrays of the wrong length, an unknown frame), with
-the keys of the README's refusal table; malformed bytes are refused as ``malformed``. The torque
+the keys of the refusal table in doc/node.md; malformed bytes are refused as ``malformed``. The torque
 path (:mod:`invdyn_ros.live.torque_path`) then reads a message of a known layout without walking
 it again. :class:`JointStateEntry` also locates the measured ``effort`` (the observer's input).
 """
@@ -41,7 +41,7 @@ class JointStateEntry(NamedTuple):
     position: cdr.Array
     velocity: cdr.Array
     effort: cdr.Array
-    # Partial messages (issue 9): a message lacking model joints outside ``joints`` (take None).
+    # Partial messages: a message lacking model joints outside ``joints`` (take None).
     dst: np.ndarray = np.zeros(0, np.intp)
     src: np.ndarray = np.zeros(0, np.intp)
     """Model indices of the joints the message names, and their indices in ``names``."""
@@ -65,7 +65,7 @@ class AccelEntry(NamedTuple):
     values: Optional[cdr.Array]
     scratch: np.ndarray
     trajectory: Optional[cdr.TrajectoryLayout] = None
-    """Several points: the layout of each point's numbers (a trajectory, issue 9)."""
+    """Several points: the layout of each point's numbers (a trajectory)."""
 
 
 class WrenchEntry(NamedTuple):

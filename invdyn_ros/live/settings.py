@@ -11,7 +11,10 @@ frame, inertia [kg m²] about the CoM in ``tip_link`` axes.
 from dataclasses import dataclass
 import math
 import re
-from typing import AbstractSet, Any, cast, Dict, Mapping, NamedTuple, Optional, Tuple, Union
+import textwrap
+from typing import (
+    AbstractSet, Any, cast, Dict, List, Mapping, NamedTuple, Optional, Tuple, Union,
+)
 
 from invdyn_ros.core.inertia import check_inertia
 from invdyn_ros.errors import InertiaError
@@ -88,6 +91,8 @@ class Spec(NamedTuple):
     description: str
     fp_range: Optional[Tuple[float, float]] = None
     constraints: str = ''
+    example: Any = None
+    """A robot-specific value the generated parameter file shows, commented out."""
 
 
 _TIMEOUT = (0.0, MAX_TIMEOUT)
@@ -99,34 +104,40 @@ PARAMETERS: Dict[str, Spec] = {
         '', 'string',
         'URDF text of the robot. Empty: wait for the robot_description topic (std_msgs/String, '
         'transient local). A new value is built off the torque path and swapped in; one that '
-        'does not load is refused and the running model stays.'),
+        'does not load is refused (the set fails with the reason) and the running model stays. '
+        "Set and emptied again, the parameter's model stays until the topic publishes a new "
+        'description.'),
     'base_link': Spec(
         '', 'string',
         'Link whose frame is the fixed base: gravity is expressed in it and only the subtree '
-        'below it is modelled. Empty: the URDF root link.'),
+        'below it is modelled. Empty: the URDF root link.', example='link0'),
     'description_updates': Spec(
         'same_joints', 'string',
         'Which later robot descriptions (topic or parameter) replace the running model: any; '
         'same_joints (the default): only one with the same joint names, types and order (a new '
         'tool, payload or inertia), others refused; first: none, the first model stays for the '
-        "node's life, as ros2_control's controller manager does. Read at start only.",
+        "node's life, as ros2_control's controller manager does. A refusal is counted "
+        '(robot_description/not_allowed), logged as an error and shown in /diagnostics, and a '
+        'refused set fails with the reason; every model installed is logged with its source '
+        "and the description's sha256.",
         constraints=' or '.join(DESCRIPTION_UPDATES)),
     'effort_limits': Spec(
         'warn', 'string',
         "Published torques against each joint's URDF <limit effort> (none or 0: no limit): "
         'off; warn (the default): answers over a limit are counted per joint in /diagnostics '
-        '(WARN) and logged at most once a second; clamp: also saturated at the limit. Read at '
-        'start only.',
+        '(WARN) and logged at most once a second; clamp: also saturated at the limit (the '
+        'effort command too; the observer works on the measured effort, untouched). The counts '
+        'start over with each model installed.',
         constraints=' or '.join(EFFORT_LIMIT_MODES)),
     'strict_inertia': Spec(
         True, 'bool',
         'true: a URDF inertia that is not positive semi-definite beyond rounding is refused. '
         'false: it is replaced by the nearest valid inertia (negative principal moments set to '
-        'zero), with a warning naming the link.'),
+        'zero), with a warning naming the link (doc/urdfs.md).'),
     'tip_link': Spec(
         '', 'string',
         'Link the tip wrench acts on and the payload is fixed to. Empty: none (tip_wrench '
-        'messages are then refused).'),
+        'messages are then refused).', example='tool0'),
     'gravity': Spec(
         [0.0, 0.0, -9.81], 'double_array',
         'Gravitational acceleration [m/s^2] in the base_link frame.',
@@ -134,18 +145,22 @@ PARAMETERS: Dict[str, Spec] = {
     'joints': Spec(
         None, 'string_array',
         'Order of the joints in the outputs (feedforward_torques, effort commands); every name '
-        'must be a model joint. Unset or empty: the model joint order.',
-        constraints='no duplicates'),
+        'must be a model joint; a subset of them is allowed. Unset or empty: the model joint '
+        'order.',
+        constraints='no duplicates', example=[f'joint{k}' for k in range(1, 8)]),
     'effort_command_topic': Spec(
         '', 'string',
         'When set, also publish the torques as std_msgs/Float64MultiArray on this topic in '
-        '`joints` order, e.g. /effort_controller/commands of a JointGroupEffortController.'),
+        '`joints` order, e.g. /effort_controller/commands of a JointGroupEffortController.',
+        example='/effort_controller/commands'),
     'acceleration_timeout': Spec(
         0.1, 'double',
-        'Desired accelerations older than this [s] count as absent (zero).', fp_range=_TIMEOUT),
+        'Desired accelerations older than this [s] (since receipt) count as absent (zero).',
+        fp_range=_TIMEOUT),
     'wrench_timeout': Spec(
         0.1, 'double',
-        'A tip wrench older than this [s] counts as absent (zero).', fp_range=_TIMEOUT),
+        'A tip wrench older than this [s] (since receipt) counts as absent (zero).',
+        fp_range=_TIMEOUT),
     'payload.mass': Spec(
         0.0, 'double',
         'Mass [kg] of a load rigidly attached to tip_link; 0 with zero inertia: no payload.',
@@ -156,7 +171,9 @@ PARAMETERS: Dict[str, Spec] = {
         constraints=f'3 finite numbers, each within +-{MAX_PAYLOAD_COM:g} m'),
     'payload.inertia': Spec(
         [0.0] * 6, 'double_array',
-        'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes.',
+        'Payload inertia [kg m^2] ixx ixy ixz iyy iyz izz about its CoM, tip_link axes. A bad '
+        'set is refused with the reason and the old payload stays; set mass, com and inertia '
+        'together with set_parameters_atomically.',
         constraints=f'6 finite numbers within +-{MAX_PAYLOAD_INERTIA:g}, symmetric positive '
                     'semi-definite'),
     'feedforward_state': Spec(
@@ -164,7 +181,7 @@ PARAMETERS: Dict[str, Spec] = {
         "State the torques are computed at: 'measured' (the joint state's q, v with the "
         "desired accelerations) or 'desired' (q_d, v_d, a_d of the trajectory on "
         'desired_accelerations, sampled at the joint state stamp; the measured state where the '
-        'trajectory has no positions and velocities).',
+        'trajectory has no positions and velocities, and /diagnostics says so).',
         constraints="'measured' or 'desired'"),
     'joint_state_hold': Spec(
         0.5, 'double',
@@ -175,7 +192,7 @@ PARAMETERS: Dict[str, Spec] = {
         '', 'string',
         'When set, gravity [m/s^2] is taken from geometry_msgs/Vector3Stamped on this topic '
         '(frame_id base_link or a link fixed to it, "" = base_link) instead of the gravity '
-        'parameter, from its first accepted message on. Empty: off.'),
+        'parameter, from its first accepted message on. Empty: off.', example='/imu/gravity'),
     'gravity_timeout': Spec(
         1.0, 'double',
         'A gravity_topic silent for longer than this [s] is reported stale (diagnostics WARN); '
@@ -187,7 +204,8 @@ PARAMETERS: Dict[str, Spec] = {
     'observer.gain': Spec(
         [50.0], 'double_array',
         'Observer gain K [1/s]: one value for every joint or one per joint in `joints` order '
-        '(then `joints` must name every model joint). The estimate is the external torque '
+        '(then `joints` must name every model joint, or the start, or the reload, is refused '
+        'naming the parameter). The estimate is the external torque '
         'through K/(s + K): time constant 1/K.',
         constraints='1 or one per joint, finite, > 0'),
     'observer.collision_threshold': Spec(
@@ -204,14 +222,16 @@ PARAMETERS: Dict[str, Spec] = {
         'Path of a model-parameters file (invdyn_model_parameters: 1): joint friction, armature '
         'and link inertials, applied to the model. Empty: none. A new value (or the same one '
         'set again) is read and applied off the torque path; a file that does not load is '
-        'refused and the running model stays.'),
+        'refused (the set fails with the reason) and the running model stays. Other parameter '
+        'changes reuse the file as read.', example='/path/to/robot_params.yaml'),
     'model_parameters_dirs': Spec(
         None, 'string_array',
         'Directories (absolute paths) a model_parameters_file must lie in, symbolic links '
         'resolved; unset: any. Read at start only, so that whoever may set parameters cannot '
         'widen it. Whatever the setting, only a regular file of at most 1 MiB that has a '
-        'top-level invdyn_model_parameters line is read, and a refusal quotes nothing of it.',
-        constraints='absolute paths'),
+        'top-level invdyn_model_parameters line is read, on a thread of its own for at most 2 '
+        's, and a refusal quotes nothing of it.',
+        constraints='absolute paths', example=['/opt/robot/params']),
     'use_urdf_dynamics': Spec(
         False, 'bool',
         'true: take joint friction from the URDF <dynamics damping friction> and armature from '
@@ -219,13 +239,15 @@ PARAMETERS: Dict[str, Spec] = {
     'friction_velocity': Spec(
         'measured', 'string',
         'Velocity the friction is evaluated at: measured (the joint state) or desired (the '
-        'sampled trajectory, while one is active; otherwise the measured one).',
+        'sampled trajectory, while a multi-point one with positions and velocities is active '
+        'and not stale; otherwise the measured one). Independent of feedforward_state.',
         constraints=' or '.join(FRICTION_VELOCITIES)),
     'feedforward_terms': Spec(
         list(TERMS), 'string_array',
         'What the published torque sums: inertial (M a, armature included), coriolis, gravity, '
         'tip_wrench, friction. [gravity]: gravity compensation; [gravity, friction]: a '
-        'transparent arm.',
+        'transparent arm. An unknown or repeated name, or none, is refused at start (exit 1) '
+        'and on set (the old terms stay).',
         constraints=f'a non-empty subset of {", ".join(TERMS)}, no duplicates'),
 }
 DEFAULTS: Dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
@@ -239,7 +261,7 @@ def markdown_table(table: Mapping[str, Spec], runtime: AbstractSet[str]) -> str:
     Return a parameter table as Markdown (name, type, default, meaning), as docs show it.
 
     Generated, so that the manual cannot drift from the declaration: a test compares the
-    README's copy with this.
+    manual's copy with this.
     """
     rows = ['| parameter | type | default | meaning |', '|---|---|---|---|']
     for name, spec in table.items():
@@ -253,6 +275,54 @@ def markdown_table(table: Mapping[str, Spec], runtime: AbstractSet[str]) -> str:
             meaning += ' Read-only.'
         rows.append(f'| `{name}` | {spec.kind} | `{default}` | {meaning.replace("|", "/")} |')
     return '\n'.join(rows)
+
+
+def parameter_file(table: Mapping[str, Spec], runtime: AbstractSet[str], node: str,
+                   header: Tuple[str, ...], commented: AbstractSet[str] = frozenset(),
+                   width: int = 99) -> str:
+    """
+    Return a ROS 2 parameter file of ``table``'s defaults for ``node``, each described.
+
+    Dotted names nest (``payload.mass`` under ``payload:``). A parameter without a default, or
+    in ``commented``, is written commented out; a Spec's ``example`` follows, commented out.
+    Generated, so that the file cannot drift from the declaration (a test compares them).
+    """
+    lines = [f'# {h}'.rstrip() for h in header]
+    lines += [f'/**/{node}:', '  ros__parameters:']
+    done = set()
+    for name in table:
+        group = name.split('.')[0] if '.' in name else None
+        if name in done:
+            continue
+        members = [n for n in table if group is not None and n.startswith(group + '.')]
+        lines.append('')
+        if group is None:
+            lines += _parameter_lines(name, name, table[name], runtime, commented, '    ', width)
+            continue
+        lines.append(f'    {group}:')
+        for member in members:
+            lines += _parameter_lines(member, member.split('.', 1)[1], table[member], runtime,
+                                      commented, '      ', width)
+            done.add(member)
+    return '\n'.join(lines) + '\n'
+
+
+def _parameter_lines(name: str, key: str, spec: Spec, runtime: AbstractSet[str],
+                     commented: AbstractSet[str], indent: str, width: int) -> List[str]:
+    text = spec.description
+    if spec.constraints:
+        text += f' ({spec.constraints})'
+    if spec.fp_range is not None:
+        text += f' Range [{spec.fp_range[0]:g}, {spec.fp_range[1]:g}].'
+    text += '' if name in runtime else ' Read-only.'
+    out = textwrap.wrap(text, width - len(indent) - 2, initial_indent='', break_on_hyphens=False)
+    lines = [f'{indent}# {line}' for line in out]
+    if spec.default is not None:
+        value = f'{key}: {_yaml_value(spec.default)}'
+        lines.append(f'{indent}# {value}' if name in commented else f'{indent}{value}')
+    if spec.example is not None or spec.default is None:
+        lines.append(f'{indent}# {key}: {_yaml_value(spec.example or [])}')
+    return lines
 
 
 def _yaml_value(value: Any) -> str:
@@ -417,7 +487,7 @@ def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
 
 
 def _inputs(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
-    """Check issue 9's input parameters (feedforward_state, joint_state_hold, gravity_*)."""
+    """Check the held inputs' parameters (feedforward_state, joint_state_hold, gravity_*)."""
     state = values.get('feedforward_state', DEFAULTS['feedforward_state'])
     if state not in FEEDFORWARD_STATES:
         return f"feedforward_state must be 'measured' or 'desired', got {state!r}"
@@ -439,7 +509,7 @@ def _inputs(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
 
 
 def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
-    """Check the model-parameters and feed-forward-terms parameters (issue 10)."""
+    """Check the model-parameters and feed-forward-terms parameters."""
     path = values.get('model_parameters_file', '')
     if not isinstance(path, str):
         return f'model_parameters_file must be a path (a string), got {path!r}'

@@ -105,7 +105,7 @@ class Terms:
             return self.model.inverse_dynamics(q, v, a, w, v_friction)
         zeros = self.zeros
         if not self.coriolis and not np.isfinite(v).all():
-            # Unused here, but the README's contract holds for every mode: refused.
+            # Unused here, but the manual's contract (doc/node.md) holds for every mode: refused.
             raise StateError('v contains NaN or inf')
         v_rnea = v if self.coriolis else zeros
         a_rnea = a if self.inertial else zeros

@@ -58,7 +58,7 @@ class TorquePath:
         # ...). A new URDF drops them; a payload change keeps them.
         self._acc: Optional[Tuple[float, Any, np.ndarray]] = None
         self._wrench: Optional[Tuple[float, Any, Optional[str], np.ndarray]] = None
-        # Issue 9: a multi-point trajectory (replacing, and replaced by, a one-point _acc), the
+        # A multi-point trajectory (replacing, and replaced by, a one-point _acc), the
         # held values of joints outside `joints`, and live gravity; gravity and model swaps
         # are serialised by _swap (they run on two threads).
         self._traj: Optional[inputs.TrajectoryInput] = None

@@ -108,7 +108,7 @@ class Activity:
 
 
 def inputs_status(status: DiagnosticStatus, path, settings, now: float) -> None:
-    """Add issue 9's inputs to ``status``: feedforward_state in use, live gravity (WARN stale)."""
+    """Add the held inputs to ``status``: feedforward_state in use, live gravity (WARN stale)."""
     values = status.values
     if settings.feedforward_state == 'desired':
         values.append(KeyValue(key='feedforward state', value=path.state_note))

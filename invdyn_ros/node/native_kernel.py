@@ -11,8 +11,8 @@ context's layout byte for byte (length and structural spans, as ``cdr.Layout.mat
 gathers θ, θ̇, runs the same compiled RNEA (and joint terms) as ``RobotModel.inverse_dynamics``,
 writes the answer into its own template (stamp and efforts) and publishes the bytes. Anything
 else — another layout, NaN/inf, an overflow, a wrench that must be re-expressed — goes to the
-ring untouched, and Python answers or refuses it exactly as before, in arrival order. All of it
-runs under a pthread mutex that Python takes to change the context, so a message sees one
+ring untouched, and Python answers or refuses it as it would any other, in arrival order. All
+of it runs under a pthread mutex that Python takes to change the context, so a message sees one
 context whole (old model or new, never a mix); the callback only ever *tries* the mutex
 (:func:`pump`). Nothing here allocates or touches the GIL.
 
@@ -42,7 +42,7 @@ import numpy as np
  X_A, X_A_UNTIL, X_W, X_W_MODE, X_W_UNTIL,
  X_OUT, X_OUTIDX, X_NOUT, X_OUTBUF, X_OUTLEN, X_OUTOFF, X_OUTMSG,
  X_CMDBUF, X_CMDOFF, X_CMDMSG,
- # the momentum observer (issue 14), on the same configuration and layout
+ # the momentum observer, on the same configuration and layout
  X_OBS, X_EFF, X_NEFF, X_INEFF, X_TAUM,
  X_CB, X_NCB, X_CBW, X_GRAV, X_OJT, X_OJTN, X_OJTW, X_GAIN, X_MEM, X_CLOCK, X_RESET_NS,
  X_LISTEN_R, X_LISTEN_F, H_RPUB, H_WPUB,

@@ -11,7 +11,7 @@ and tip wrench copied in with their deadlines, the observer's arrays (:mod:`nati
 Everything else — the first message of a layout, a refusal, a trajectory, a partial state — is
 queued in a ring of taken messages and answered by
 :class:`invdyn_ros.live.torque_path.TorquePath` on this module's hot thread, in arrival order,
-with the same keys, counters and warnings as before. After each input Python handles,
+with the same keys, counters and warnings as the Python path. After each input Python handles,
 :meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
 off), so a message sees one configuration whole.
 

@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Real-world URDF faults the loader accepts, and how: one test per row of the README's table.
+Real-world URDF faults the loader accepts, and how: one test per row of doc/urdfs.md's table.
 
 Each test writes a small URDF with one fault taken from a vendor's file (iCub, TIAGo, TALOS, a hand
 with a typo, a humanoid's body, a quadrotor) and checks the exact warning (URDFWarning, kept in
