@@ -23,6 +23,7 @@ from bagfactory import excitation, make_bag, wrenches  # noqa: E402, I100
 from invdyn_ros import RobotModel  # noqa: E402
 from invdyn_ros.bag.check import check  # noqa: E402
 from invdyn_ros.cli.check import build_parser, options  # noqa: E402
+from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 from rosbags.typesys import get_typestore, Stores  # noqa: E402
 
@@ -109,4 +110,5 @@ def _cold(cmd) -> float:
 
 
 if __name__ == '__main__':
+    quiet_idle_threads()   # as the executables do
     main()

@@ -13,6 +13,7 @@ import time
 from typing import Callable, Sequence
 
 from invdyn_ros import ModelParameters, RobotModel
+from invdyn_ros.core.kernels import quiet_idle_threads
 from invdyn_ros.live.observer import MomentumObserver
 import numpy as np
 import pinocchio as pin
@@ -171,4 +172,5 @@ def main() -> int:
 
 
 if __name__ == '__main__':
+    quiet_idle_threads()   # as the executables do
     sys.exit(main())

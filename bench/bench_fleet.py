@@ -26,6 +26,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / 'test' / 'support')]
 
 from bagfactory import BagMaker, excitation, fast_joint_state_bag  # noqa: E402, I100
 from invdyn_ros import RobotModel  # noqa: E402
+from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402
 import ray_local  # noqa: E402
 
 # The peak is VmHWM (this process image's high-water mark). getrusage's ru_maxrss would count
@@ -126,4 +127,5 @@ def main() -> None:
 
 
 if __name__ == '__main__':
+    quiet_idle_threads()   # as the executables do
     main()

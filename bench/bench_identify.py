@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 from invdyn_ros.bag.identify import (  # noqa: E402, I100
     DEFAULT_TERMS, identify, IdentifyOptions,
 )
+from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402
 from realdata import realdata  # noqa: E402
 from tools.ident_bags import make_identification_bag, true_robot  # noqa: E402
 
@@ -96,4 +97,5 @@ def main() -> None:
 
 
 if __name__ == '__main__':
+    quiet_idle_threads()   # as the executables do
     main()

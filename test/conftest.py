@@ -15,6 +15,8 @@ from contexts import fresh_context
 import pytest
 
 os.environ.setdefault('ROS_DOMAIN_ID', '61')
+# Idle OpenMP threads sleep, as in the executables: the suite shares two cores with its nodes.
+os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 # The node's model cache of the run's own (inherited by node processes): never the user's.
 _MODEL_CACHE = tempfile.mkdtemp(prefix='invdyn_test_models_')

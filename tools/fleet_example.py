@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-The manual's fleet example (doc/fleet.md): ten nights of one arm's logs, one of them corrupt, checked at once.
+doc/fleet.md's example: ten nights of one arm's logs, one of them corrupt, checked at once.
 
 Bags come from the fleet tests' generator (test/support/bagfactory.nightly_bag): the same 5 s
 test motion of arm7 at 500 Hz each night, efforts from Pinocchio plus a viscous friction on

@@ -140,6 +140,8 @@ def options(args: argparse.Namespace, bag: Optional[str] = None) -> CheckOptions
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status."""
+    from invdyn_ros.core.kernels import quiet_idle_threads
+    quiet_idle_threads()
     args = build_parser().parse_args(argv)
     from invdyn_ros.bag import fleet
     if args.ray is not None:

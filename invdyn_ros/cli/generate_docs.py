@@ -18,7 +18,7 @@ BEGIN = '<!-- BEGIN generated from {source}: python -m invdyn_ros.cli.generate_d
 END = '<!-- END generated -->'
 HEADER = (
     'invdyn_node (node name: inverse_dynamics): the defaults, fit for any robot; robot-specific',
-    "examples are commented out (config/arm7.yaml fills them in for urdf/arm7.urdf). ROS 2",
+    'examples are commented out (config/arm7.yaml fills them in for urdf/arm7.urdf). ROS 2',
     'parameter files are typed: write doubles as 0.0, not 0, or the node refuses to start.',
     '',
     'Generated from invdyn_ros/live/settings.py (python -m invdyn_ros.cli.generate_docs): edit',

@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status (0 written, 2 bad input)."""
+    from invdyn_ros.core.kernels import quiet_idle_threads
+    quiet_idle_threads()
     args = build_parser().parse_args(argv)
     from invdyn_ros.bag import identify_report as report
     opts = IdentifyOptions(

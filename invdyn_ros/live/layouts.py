@@ -6,7 +6,7 @@ Each input topic's message layout is walked once (:mod:`invdyn_ros.live.cdr`, ev
 checked) and cached per configuration (``Config.js_layouts``, ``acc_layouts``,
 ``wrench_layouts``) together with what follows from it: the joint-name plan, or the refusal the
 layout earns (a repeated or missing name, arrays of the wrong length, an unknown frame), with
-the keys of the refusal table in doc/node.md; malformed bytes are refused as ``malformed``. The torque
+the keys of doc/node.md's refusal table; malformed bytes are refused as ``malformed``. The torque
 path (:mod:`invdyn_ros.live.torque_path`) then reads a message of a known layout without walking
 it again. :class:`JointStateEntry` also locates the measured ``effort`` (the observer's input).
 """

@@ -13,6 +13,8 @@ from typing import List, Optional
 
 def main(args: Optional[List[str]] = None) -> int:
     """Run invdyn_node (see :func:`invdyn_ros.node.managed.main`: either node class)."""
+    from invdyn_ros.core.kernels import quiet_idle_threads
+    quiet_idle_threads()
     from invdyn_ros.live import builder
     builder.start_spare()
     from invdyn_ros.node import lean

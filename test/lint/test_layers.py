@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-The package's layers as doc/architecture.md draws them: who may import whom, no circles, where rclpy is.
+The package's layers as doc/architecture.md draws them: who imports whom, no cycles, rclpy's place.
 
 Imports are read from the source (ast), at module level and inside functions alike, so a lazy
 import cannot hide a layering break or a circle.
