@@ -5,7 +5,7 @@ import os
 import subprocess
 import sys
 
-PROBE = '''
+PROBE = """
 import json, os
 before = dict(os.environ)
 import invdyn_ros
@@ -13,7 +13,7 @@ from invdyn_ros import ModelParameters, RobotModel
 import invdyn_ros.bag.check, invdyn_ros.core.kernels.batch, invdyn_ros.live.settings
 changed = sorted(k for k in set(before) | set(os.environ) if before.get(k) != os.environ.get(k))
 print(json.dumps(changed))
-'''
+"""
 
 
 def test_importing_the_library_changes_no_environment_variable():
