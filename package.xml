@@ -26,10 +26,10 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
-  <!-- invdyn_excite: the optimiser. (pip threadpoolctl, optional, keeps identification BLAS single-threaded.) -->
-  <exec_depend>python3-scipy</exec_depend>
+  <!-- What the node, the player and the recorder run on. The offline tools' optional parts
+       (plots: python3-matplotlib; invdyn_excite's optimiser: python3-scipy; a progress bar:
+       python3-tqdm; pip: invdyn_ros[tools]) are not run dependencies: a tool that needs one
+       says which (invdyn_ros/bag/extras.py). -->
   <!-- Not in rosdep's base keys: install with pip on a Jazzy machine (see doc/install.md). -->
   <exec_depend>python3-yourdfpy-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>

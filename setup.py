@@ -19,9 +19,11 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
     ],
     install_requires=['setuptools'],
-    # invdyn_check --ray: the per-bag tasks on a Ray cluster (tested with Ray 2.60);
-    # invdyn_sim: the MuJoCo simulation (tested with MuJoCo 4.2).
-    extras_require={'ray': ['ray>=2.9'], 'sim': ['mujoco>=3.2']},
+    # tools: the offline tools' optional parts (plots, invdyn_excite's optimiser, a progress
+    # bar; invdyn_ros/bag/extras.py); invdyn_check --ray: the per-bag tasks on a Ray cluster
+    # (tested with Ray 2.60); invdyn_sim: the MuJoCo simulation (tested with MuJoCo 4.2).
+    extras_require={'tools': ['matplotlib', 'scipy', 'tqdm'], 'ray': ['ray>=2.9'],
+                    'sim': ['mujoco>=3.2']},
     zip_safe=False,
     maintainer='invdyn_ros maintainers',
     maintainer_email='maintainers@invdyn-ros.invalid',

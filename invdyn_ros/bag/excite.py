@@ -23,6 +23,7 @@ from pathlib import Path
 import time
 from typing import Optional, Tuple
 
+from invdyn_ros.bag import extras
 from invdyn_ros.bag.identify_checks import regressor_base
 from invdyn_ros.bag.urdf_info import joint_limits, JointLimits
 from invdyn_ros.core import identification as ident
@@ -181,7 +182,7 @@ def excite(opts: ExciteOptions) -> ExciteResult:
 
 
 def _excite(opts: ExciteOptions) -> ExciteResult:
-    from scipy.optimize import minimize
+    minimize = extras.load('scipy.optimize', 'invdyn_excite').minimize
     from invdyn_ros.core.model import RobotModel
     from invdyn_ros.description.urdf import read_urdf_file
     _check(opts)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Sequence
 
+from invdyn_ros.bag import extras
 import numpy as np
 
 
@@ -89,7 +90,7 @@ def trend(items: Sequence[dict], path: str) -> int:
     column plots each joint's coulomb [N m | N] and viscous [N m s/rad | N s/m] per bag.
     Bags without a start time or that failed are left out.
     """
-    import matplotlib
+    matplotlib = extras.load('matplotlib', 'the plot')
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
 

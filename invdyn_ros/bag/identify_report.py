@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from typing import Optional
 
+from invdyn_ros.bag import extras
 from invdyn_ros.bag.identify import IdentifyResult, SetStats
 import numpy as np
 
@@ -87,7 +88,7 @@ def table(result: IdentifyResult) -> str:
 
 def plot(result: IdentifyResult, path: str, max_points: int = 20000) -> None:
     """Write a PNG: per joint, measured, before and after torques, and the residual after."""
-    import matplotlib
+    matplotlib = extras.load('matplotlib', 'the plot')
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
 

@@ -11,7 +11,7 @@ from contextlib import contextmanager
 import json
 from typing import Optional
 
-from invdyn_ros.bag import msgs
+from invdyn_ros.bag import extras, msgs
 from invdyn_ros.bag.bagio import BagReader, BagWriter
 from invdyn_ros.bag.result import CheckResult
 from invdyn_ros.bag.stats import Summary
@@ -113,7 +113,7 @@ def plot(result: CheckResult, path: str, max_points: int = 20000) -> None:
 
     A long bag is drawn from every k-th compared sample (`result.shown`, at most 20 000).
     """
-    import matplotlib
+    matplotlib = extras.load('matplotlib', 'the plot')
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
 

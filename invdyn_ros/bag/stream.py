@@ -23,7 +23,7 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, desired, msgs, observe
+from invdyn_ros.bag import align, desired, extras, msgs, observe
 from invdyn_ros.bag.accel import local_fit
 from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.result import CheckResult
@@ -163,10 +163,11 @@ class Pass:
         reader, plan = self.reader, self.plan
         seek, stop = self._bounds()
         stream = reader.messages(start_ns=seek)
-        if reader.message_count >= PROGRESS_MIN_MESSAGES and sys.stdout.isatty():
-            from tqdm import tqdm
-            stream = tqdm(stream, total=reader.message_count, unit='msg', desc='reading',
-                          file=sys.stderr, leave=False)
+        progress = (extras.maybe('tqdm') if reader.message_count >= PROGRESS_MIN_MESSAGES
+                    and sys.stdout.isatty() else None)
+        if progress is not None:
+            stream = progress.tqdm(stream, total=reader.message_count, unit='msg',
+                                   desc='reading', file=sys.stderr, leave=False)
         pending = self.pending
         joints = pending[plan.joint_topic]
         queue = self.output.queue.append if self.output is not None else None
