@@ -282,7 +282,7 @@ def turns(targets: List[Target], msgs, args) -> dict:
 
 def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
     """
-    1 kHz into the node holding a 101-point quintic trajectory (issue 9: sampled per state).
+    1 kHz into the node holding a 101-point quintic trajectory (sampled per state).
 
     In turns alternating with a one-point message (held, then stale: today's path); return
     {'trajectory' | 'one-point': CPU per answered joint state [us]}.
@@ -305,7 +305,7 @@ def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
                           points=[JointTrajectoryPoint(accelerations=[0.5] * 7)])
     found = {'trajectory': [0, 0.0], 'one-point': [0, 0.0]}
     for _ in range(args.turns):
-        # Last the one-point message: the phases after this one run without inputs, as before.
+        # Last the one-point message: the phases after this one run without inputs.
         for label, msg in (('trajectory', traj), ('one-point', one)):
             pub.publish(msg)
             settle()

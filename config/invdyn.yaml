@@ -112,6 +112,19 @@
       # finite, >= 0) Read-only.
       collision_threshold: [0.0]
 
+    # The rclpy executor that runs the node: events (rclpy.experimental.EventsExecutor, about a
+    # third of the CPU per message), single_threaded, or auto: events where this rclpy has it.
+    # $INVDYN_EXECUTOR, when set, replaces the default (developer-only). (auto or events or
+    # single_threaded) Read-only.
+    executor: 'auto'
+
+    # Where joint states are answered: native, the compiled callback rcl calls on the DDS thread
+    # (the Python path answers until it is built, and whatever it leaves: see doc/how_it_runs.md);
+    # python, the rclpy subscription and the Python torque path (for comparison and debugging).
+    # $INVDYN_HOT_PATH, when set, replaces the default (developer-only). (native or python)
+    # Read-only.
+    hot_path: 'native'
+
     # true: run invdyn_node as a managed (lifecycle) node: no subscriptions until configured and
     # activated through the lifecycle services. Read at start only. Read-only.
     managed: false

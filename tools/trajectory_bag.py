@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-The bundled bag with multi-point trajectories (issue 9), recorded from a live invdyn_node.
+The bundled bag with multi-point trajectories, recorded from a live invdyn_node.
 
 The desired motion is one quintic polynomial per joint over the whole run, q(t) = c + Σ b_i
 (t/D)^i, so that every quintic segment of any window of it reproduces it exactly: whichever
@@ -165,7 +165,7 @@ def stamp_verdict(bag, answers_bag=None, tol: float = 1e-9) -> StampVerdict:
 
 
 README = """
-## `arm7_trajectory` (multi-point trajectories, issue 9)
+## `arm7_trajectory` (multi-point trajectories)
 
 Made by `tools/trajectory_bag.py` (`make bags`): `urdf/arm7.urdf`, no tip wrench, invdyn_node
 with `feedforward_state:=desired`. The desired motion is one quintic polynomial per joint over

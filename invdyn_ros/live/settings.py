@@ -34,6 +34,13 @@ DESCRIPTION_UPDATES = ('any', 'same_joints', 'first')
 """description_updates' values: which later robot descriptions replace the running model."""
 FEEDFORWARD_STATES = ('measured', 'desired')
 """feedforward_state's values: τ at the joint state's (q, v) or at the trajectory's (q_d, v_d)."""
+EXECUTORS = ('auto', 'events', 'single_threaded')
+"""executor's values: auto is events where rclpy has the EventsExecutor, else single_threaded."""
+HOT_PATHS = ('native', 'python')
+"""hot_path's values: the compiled joint-state callback (Python until it is built), or Python."""
+DEVELOPER_DEFAULTS = {'executor': 'INVDYN_EXECUTOR', 'hot_path': 'INVDYN_HOT_PATH'}
+"""Environment variables that, when set, replace a parameter's default (developer-only: a test
+matrix runs every node of a suite one way); a value given as a parameter wins."""
 
 Payload = Tuple[float, Tuple[float, float, float], Tuple[float, ...]]
 """(mass [kg], com (3,) [m] in tip_link, inertia (6,) ixx ixy ixz iyy iyz izz [kg m²])."""
@@ -80,6 +87,10 @@ class Settings:
     use_urdf_dynamics: bool = False
     friction_velocity: str = 'measured'
     feedforward_terms: Tuple[str, ...] = TERMS
+    executor: str = 'auto'
+    """The rclpy executor that runs the node: auto, events or single_threaded."""
+    hot_path: str = 'native'
+    """Where joint states are answered: native (the compiled callback) or python."""
 
 
 class Spec(NamedTuple):
@@ -213,6 +224,20 @@ PARAMETERS: Dict[str, Spec] = {
         'Collision threshold [N m | N] on |external torque|, one value for every joint or one '
         'per joint in `joints` order; 0 = no collision detection for that joint.',
         constraints='1 or one per joint, finite, >= 0'),
+    'executor': Spec(
+        'auto', 'string',
+        'The rclpy executor that runs the node: events (rclpy.experimental.EventsExecutor, '
+        'about a third of the CPU per message), single_threaded, or auto: events where this '
+        'rclpy has it. $INVDYN_EXECUTOR, when set, replaces the default (developer-only).',
+        constraints=' or '.join(EXECUTORS)),
+    'hot_path': Spec(
+        'native', 'string',
+        'Where joint states are answered: native, the compiled callback rcl calls on the DDS '
+        'thread (the Python path answers until it is built, and whatever it leaves: see '
+        'doc/how_it_runs.md); python, the rclpy subscription and the Python torque path (for '
+        'comparison and debugging). $INVDYN_HOT_PATH, when set, replaces the default '
+        '(developer-only).',
+        constraints=' or '.join(HOT_PATHS)),
     'managed': Spec(
         False, 'bool',
         'true: run invdyn_node as a managed (lifecycle) node: no subscriptions until configured '
@@ -535,7 +560,13 @@ def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
     problem = terms_problem(terms)
     if problem:
         return f'feedforward_terms: {problem}'
+    choices = {}
+    for name, allowed in (('executor', EXECUTORS), ('hot_path', HOT_PATHS)):
+        choices[name] = values.get(name, DEFAULTS[name])
+        if choices[name] not in allowed:
+            return (f'{name} must be {" or ".join(allowed)}, got {choices[name]!r} (its '
+                    f'default comes from ${DEVELOPER_DEFAULTS[name]} when that is set)')
     return {'model_parameters_file': path, 'model_parameters_dirs': dirs,
             'description_updates': updates, 'effort_limits': limits,
             'use_urdf_dynamics': urdf_dynamics,
-            'friction_velocity': velocity, 'feedforward_terms': tuple(terms)}
+            'friction_velocity': velocity, 'feedforward_terms': tuple(terms), **choices}

@@ -17,10 +17,9 @@ torque back:
 - ``single_threaded`` (:class:`HotPathExecutor`): one SingleThreadedExecutor runs the hot
   callbacks inline and hands every other callback to a worker thread.
 
-``INVDYN_EXECUTOR=events|single_threaded`` picks one (default ``auto``: events when available).
+The read-only ``executor`` parameter picks one (default ``auto``: events when available).
 """
 from concurrent.futures import ThreadPoolExecutor
-import os
 import threading
 from typing import Any, Callable, List, Optional
 
@@ -30,7 +29,6 @@ from rclpy.executors import (
     SingleThreadedExecutor, TimeoutException,
 )
 
-ENV = 'INVDYN_EXECUTOR'
 KINDS = ('events', 'single_threaded')
 SPIN_TIMEOUT = 0.5
 """Seconds one EventsExecutor spin call runs: how soon the hot loop sees a stop request."""
@@ -46,14 +44,14 @@ def events_available() -> bool:
 
 
 def choose(kind: Optional[str] = None) -> str:
-    """Return the executor kind to use: ``kind``, else $INVDYN_EXECUTOR, else the best there is."""
-    kind = kind or os.environ.get(ENV, '') or 'auto'
+    """Return the executor kind to use: ``kind`` (the executor parameter), auto: the best."""
+    kind = kind or 'auto'
     if kind == 'auto':
         return 'events' if events_available() else 'single_threaded'
     if kind not in KINDS:
-        raise ValueError(f'{ENV}={kind!r}: expected auto, {" or ".join(KINDS)}')
+        raise ValueError(f'executor={kind!r}: expected auto, {" or ".join(KINDS)}')
     if kind == 'events' and not events_available():
-        raise ValueError(f'{ENV}=events: this rclpy has no rclpy.experimental.EventsExecutor')
+        raise ValueError('executor=events: this rclpy has no rclpy.experimental.EventsExecutor')
     return kind
 
 

@@ -15,9 +15,9 @@ with the same keys, counters and warnings as the Python path. After each input P
 :meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
 off), so a message sees one configuration whole.
 
-``INVDYN_HOT_PATH=python`` (or an rcl without message callbacks, no numba, or a callback not
-built yet: :mod:`native_build`) keeps the plain rclpy subscription; the node logs which path
-runs and why.
+The ``hot_path`` parameter set to python (or an rcl without message callbacks, no numba, or a
+callback not built yet: :mod:`native_build`) keeps the plain rclpy subscription; the node logs
+which path runs and why.
 """
 from __future__ import annotations
 
@@ -37,7 +37,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.type_support import check_is_valid_msg_type
 from sensor_msgs.msg import JointState
 
-ENV = 'INVDYN_HOT_PATH'
 KINDS = ('native', 'python')
 RING = 1024
 """Taken messages Python may fall behind by before the rest wait in rcl's queue."""
@@ -49,15 +48,14 @@ _NS = 1_000_000_000
 _STAMP = struct.Struct('<iI')
 
 
-def choose() -> str:
+def choose(kind: str) -> str:
     """
-    Return the hot path asked for by $INVDYN_HOT_PATH (default native).
+    Return the hot path ``kind`` (the hot_path parameter) once it is one of KINDS.
 
     ValueError if it, or $INVDYN_NATIVE_BUILD (:mod:`native_build`), has a bad value.
     """
-    kind = os.environ.get(ENV, '') or 'native'
     if kind not in KINDS:
-        raise ValueError(f'{ENV}={kind!r}: expected {" or ".join(KINDS)}')
+        raise ValueError(f'hot_path={kind!r}: expected {" or ".join(KINDS)}')
     native_build.choose()
     return kind
 
@@ -439,4 +437,4 @@ def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Loc
     return None
 
 
-__all__: List[str] = ['ENV', 'Input', 'KINDS', 'NativeJointStates', 'choose', 'create']
+__all__: List[str] = ['Input', 'KINDS', 'NativeJointStates', 'choose', 'create']

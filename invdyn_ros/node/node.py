@@ -129,7 +129,7 @@ class InverseDynamicsNode(Node):
         self._refusals: Dict[bytes, Tuple[str, str, str]] = {}
         """Recently refused descriptions by sha256: a flood of one is not built again."""
         try:
-            self.hot_path = native_path.choose()
+            self.hot_path = native_path.choose(settings.hot_path)
         except ValueError as err:
             raise StartupError(str(err)) from None
         self.activity = Activity(WARN_PERIOD)
@@ -261,6 +261,11 @@ class InverseDynamicsNode(Node):
         if native is not None:
             native.close()
             self.activity.retire_native()  # its counts, final now, stay in the totals
+
+    @property
+    def settings(self) -> settings_mod.Settings:
+        """Return the parameter set in force (validated, frozen)."""
+        return self._settings
 
     @property
     def native(self) -> Optional[native_path.NativeJointStates]:
@@ -572,12 +577,6 @@ def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:
                     'robot_description topic instead.')
         print(f'invdyn_node: {err}{hint}', file=sys.stderr)
         return 2
-    try:
-        kind = executors.choose()
-    except ValueError as err:
-        print(f'invdyn_node: {err}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
     # Python hands the GIL between threads every 5 ms by default; the parameter and diagnostics
     # threads then could hold a joint state back that long. 0.5 ms keeps it under a period.
     sys.setswitchinterval(SWITCH_INTERVAL)
@@ -585,7 +584,11 @@ def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:
     rc = 0
     try:
         node = (node_class() if node_class else InverseDynamicsNode)(freeze_gc=True)
-        executor = executors.make(node, kind)
+        try:
+            executor = executors.make(node, node.settings.executor)
+        except ValueError as err:   # events asked of an rclpy without the EventsExecutor
+            node.get_logger().error(f'bad parameter: {err}')
+            raise StartupError(str(err)) from None
         node.get_logger().info(f'executor: {executor.kind}')
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

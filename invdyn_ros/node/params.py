@@ -5,9 +5,10 @@ The parameters of invdyn_node on rclpy: descriptors made from the settings table
 :func:`declare` puts them on a node and :func:`read` collects their values; validating a set of
 values is the rclpy-free :func:`invdyn_ros.live.settings.validate`.
 """
+import os
 from typing import AbstractSet, Any, Dict, Mapping
 
-from invdyn_ros.live.settings import PARAMETERS, RUNTIME, Spec
+from invdyn_ros.live.settings import DEVELOPER_DEFAULTS, PARAMETERS, RUNTIME, Spec
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
@@ -43,10 +44,13 @@ def declare(node: Node, table: Mapping[str, Spec] = PARAMETERS,
     """Declare every parameter of a settings table on ``node`` (overrides apply)."""
     for name, spec in table.items():
         desc = DESCRIPTORS[name] if table is PARAMETERS else descriptor(name, spec, runtime)
-        if spec.default is None:
+        default = spec.default
+        if table is PARAMETERS and name in DEVELOPER_DEFAULTS:
+            default = os.environ.get(DEVELOPER_DEFAULTS[name], '') or default
+        if default is None:
             node.declare_parameter(name, Parameter.Type(desc.type), desc)
         else:
-            node.declare_parameter(name, spec.default, desc)
+            node.declare_parameter(name, default, desc)
 
 
 def read(node: Node, table: Mapping[str, Spec] = PARAMETERS) -> Dict[str, Any]:

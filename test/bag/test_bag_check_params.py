@@ -193,7 +193,7 @@ def test_window_json_and_bad_windows(tmp_path, capsys, arm, traj):
 
 
 def test_identified_file_lowers_the_residual_on_a_bag_the_fit_never_saw(tmp_path, capsys):
-    """Issue 11's loop: invdyn_identify writes a file, invdyn_check --model-params loads it."""
+    """Identification: invdyn_identify writes a file, invdyn_check --model-params loads it."""
     robot = true_robot(ARM, seed=3)
     make_identification_bag(tmp_path / 'run1', ARM, robot, duration=12.0, seed=0)
     make_identification_bag(tmp_path / 'run3', ARM, robot, duration=6.0, seed=2)

@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_check samples multi-point trajectories as invdyn_node does (issue 9, the check's side).
+invdyn_check samples multi-point trajectories as invdyn_node does (the check's side).
 
 One bag (made in tmp_path) holds, on /desired_accelerations, a linear (positions only), a cubic
 (positions and velocities, zero header stamp: it starts when received), a quintic and an

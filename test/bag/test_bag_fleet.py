@@ -90,7 +90,7 @@ def test_expansion_of_directories_and_globs(logs):
     assert fleet.expand([str(b / '*.mcap'), str(a), str(a / 'day0')]) == (
         [str(b / 'loose3.mcap'), str(b / 'loose4.mcap'), str(a / 'day0'), str(a / 'day1')],
         False)
-    # One bag named itself is reported as before; a glob is a list even for one match.
+    # One bag named itself is reported on its own; a glob is a list even for one match.
     assert fleet.expand([str(a / 'day0')]) == ([str(a / 'day0')], True)
     assert fleet.expand([str(b / 'loose3.mcap')]) == ([str(b / 'loose3.mcap')], True)
     assert fleet.expand([str(logs / 'nope')]) == ([str(logs / 'nope')], True)

@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_check --observer on bags of a simulated robot (test/support/simulate.py), issue 14.
+invdyn_check --observer on bags of a simulated robot (test/support/simulate.py).
 
 The same runs and numbers as test/live/test_observer.py: arm7 tracking a sine under a PD law,
 forward dynamics integrated by RK4, a joint torque step or a tip contact wrench switching on at

@@ -410,7 +410,7 @@ def test_base_rotated_by_a_fixed_joint_above_it(rpy):
                                    rtol=1e-12, atol=1e-12)
 
 
-# ---------------------------------------------------------------- found in review
+# ---------------------------------------------------------------- malformed edge cases
 def test_digit_separators_are_not_numbers():
     _raises(_edit('<mass value="2.0"/>', '<mass value="2_0"/>', ARM), 'mass')
 

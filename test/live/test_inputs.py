@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Issue 9's inputs on the torque path, fed CDR bytes (no DDS): trajectories, partial states, gravity.
+The held inputs on the torque path, fed CDR bytes (no DDS): trajectories, partial states, gravity.
 
 Oracles: global polynomials that each spline rule reproduces exactly (a line, a cubic, a quintic,
 a linear acceleration) for the sampled values, Pinocchio for the torques.

@@ -56,14 +56,14 @@ def _pass_id(run) -> str:
 @pytest.fixture(scope='module', params=_passes(), ids=_pass_id)
 def node_pass(request):
     """Yield (executor kind, hot path) of this pass: harnesses and node processes use both."""
-    from invdyn_ros.node import executor as executors
-    from invdyn_ros.node import native_path
+    from invdyn_ros.live.settings import DEVELOPER_DEFAULTS
     import node_harness
     kind, hot = request.param
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(node_harness, 'EXECUTOR', kind)
-        patch.setenv(executors.ENV, kind)  # inherited by the console script
-        patch.setenv(native_path.ENV, hot)  # read at node construction, and inherited
+        # The parameters' developer defaults: read at node construction, and inherited.
+        patch.setenv(DEVELOPER_DEFAULTS['executor'], kind)
+        patch.setenv(DEVELOPER_DEFAULTS['hot_path'], hot)
         yield request.param
 
 

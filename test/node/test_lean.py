@@ -124,7 +124,7 @@ def _mapped_rss(pid: int, needle: str) -> int:
 
 
 def test_the_executable_runs_lean_and_answers(ros_context, tmp_path, model):
-    """invdyn_node: no scipy.linalg mapped, LLVM's code out of RSS, torques as before."""
+    """invdyn_node: no scipy.linalg mapped, LLVM's code out of RSS, the same torques."""
     from test_node_process import ARM, CONFIG, NAMES, params_file, Peer, Q, start, stop
     ns = f'/lean{os.getpid()}'
     proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM))

@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_node over real DDS with issue 9's inputs: trajectories, gripper, live gravity.
+invdyn_node over real DDS with its held inputs: trajectories, gripper, live gravity.
 
 Trajectories sampled per joint state (feedforward_state measured and desired), their refusals,
 a gripper on its own publisher, gravity_topic. Oracles: closed-form polynomials, Pinocchio.

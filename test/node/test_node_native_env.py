@@ -1,9 +1,10 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-invdyn_node as a process: the environment that keeps the Python hot path, over real DDS.
+invdyn_node as a process: what keeps the Python hot path, over real DDS.
 
-``INVDYN_HOT_PATH=python`` asks for it; ``NUMBA_DISABLE_JIT=1`` leaves no compiled callback to
-run. Either way the node says 'hot path: python' and answers; a bad INVDYN_HOT_PATH stops it.
+The ``hot_path`` parameter (``python``), or its developer default ``INVDYN_HOT_PATH=python``,
+asks for it; ``NUMBA_DISABLE_JIT=1`` leaves no compiled callback to run. Each way the node says
+'hot path: python' and answers; a bad value stops it, naming the parameter.
 A callback not built yet (an empty numba cache) is built by a child while the node answers on
 the Python path; the next start runs it.
 """
@@ -21,9 +22,11 @@ from test_node_process import CONFIG, params_file, Peer, start, stop
 from tools.procs import ros_env, VENV_BIN
 
 
-def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
+def first_answer_and_log(ns: str, tmp_path, ros_context, hot_path=None, **env: str):
     """Start the node for arm7 with ``env``; return (its first answer, its log) after a stop."""
-    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM), **env)
+    extra = {} if hot_path is None else {'hot_path': hot_path}
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM, **extra),
+                 **env)
     peer = Peer(ros_context, ns)
     try:
         answer = peer.first_answer(proc)
@@ -34,9 +37,10 @@ def first_answer_and_log(ns: str, tmp_path, ros_context, **env: str):
     return answer, err + out
 
 
-@pytest.mark.parametrize('env', [{'INVDYN_HOT_PATH': 'python'}, {'NUMBA_DISABLE_JIT': '1'}],
-                         ids=['INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
-def test_python_hot_path_from_the_environment(ros_context, tmp_path, model, native_only, env):
+@pytest.mark.parametrize('env', [{'hot_path': 'python'}, {'INVDYN_HOT_PATH': 'python'},
+                                 {'NUMBA_DISABLE_JIT': '1'}],
+                         ids=['hot_path', 'INVDYN_HOT_PATH', 'NUMBA_DISABLE_JIT'])
+def test_python_hot_path_asked_for(ros_context, tmp_path, model, native_only, env):
     ns = f'/native_env{os.getpid()}_{sorted(env)[0].lower()}'
     answer, log = first_answer_and_log(ns, tmp_path, ros_context, **env)
     np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
@@ -46,14 +50,15 @@ def test_python_hot_path_from_the_environment(ros_context, tmp_path, model, nati
         assert 'NUMBA_DISABLE_JIT' in log, log   # the reason is given
 
 
-@pytest.mark.parametrize('name, value', [('INVDYN_HOT_PATH', 'compiled'),
-                                         ('INVDYN_NATIVE_BUILD', 'later')])
-def test_bad_environment_value_stops_the_node(name, value):
+@pytest.mark.parametrize('name, value, said', [
+    ('INVDYN_HOT_PATH', 'compiled', "hot_path must be native or python, got 'compiled'"),
+    ('INVDYN_NATIVE_BUILD', 'later', "INVDYN_NATIVE_BUILD='later'")])
+def test_bad_environment_value_stops_the_node(name, value, said):
     run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '-p',
                           'robot_description:=x'], env=ros_env(**{name: value}),
                          capture_output=True, text=True, timeout=60)
     assert run.returncode != 0
-    assert f'{name}={value!r}' in run.stderr + run.stdout, run.stderr
+    assert said in run.stderr + run.stdout, run.stderr
 
 
 def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, model,

@@ -1,13 +1,13 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Review of the native joint-state path (node/native_path.py, node/native_kernel.py).
+The compiled joint-state path's ring, lifecycle and cross-topic order (node/native_*.py).
 
 A full ring: once Python falls behind by ``native_path.RING`` taken messages, the compiled
 callback leaves the next ones in rcl's queue (``R_BLOCKED``). When Python has caught up, nothing
 takes them until another joint state arrives: after a burst, the last states of it wait for the
-next one, however long that is (found in review: 1024 of 1044 handled, the other 20 only once
-a 1045th state came). The issue's contract is that every joint state is answered; the hot
-thread now re-runs the callback when it frees a slot of a full ring.
+next one, however long that is (1024 of 1044 handled, the other 20 only once a 1045th
+state came). Every joint state must be answered: the hot thread re-runs the callback when it
+frees a slot of a full ring.
 
 Arrival order across topics: a joint state is answered on the DDS thread as it arrives, while a
 desired acceleration (or tip wrench, gravity, trajectory) that arrived before it waited for the

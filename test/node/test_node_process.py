@@ -276,13 +276,17 @@ def test_colcon_build_installs_executables_config_launch(tmp_path):
     assert run.returncode == 1 and 'link33' in run.stderr, run.stderr
 
 
-def test_unknown_executor_exits_2(tmp_path):
-    env = ros_env(INVDYN_EXECUTOR='threads')
+@pytest.mark.parametrize('how', ['parameter', 'developer default'])
+def test_unknown_executor_exits_1_naming_the_parameter(tmp_path, how):
+    args = ['-p', 'executor:=threads'] if how == 'parameter' else []
+    env = ros_env(**({'INVDYN_EXECUTOR': 'threads'} if how != 'parameter' else {}))
     run = subprocess.run([str(VENV_BIN / 'invdyn_node'), '--ros-args', '--params-file',
-                          str(params_file(tmp_path / 'p.yaml', robot_description=ARM))],
+                          str(params_file(tmp_path / 'p.yaml', robot_description=ARM)), *args],
                          env=env, capture_output=True, text=True, timeout=START_TIMEOUT)
-    assert run.returncode == 2, run.stderr
-    assert "INVDYN_EXECUTOR='threads'" in run.stderr and 'events' in run.stderr, run.stderr
+    out = run.stderr + run.stdout
+    assert run.returncode == 1, out
+    assert "executor must be auto or events or single_threaded, got 'threads'" in out, out
+    assert 'INVDYN_EXECUTOR' in out, out
 
 
 def test_sigterm_during_a_reload_exits_cleanly(ros_context, tmp_path):
