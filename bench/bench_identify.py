@@ -20,13 +20,14 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / 'test' / 'support'))   # the synthetic bags' generator
 
-from invdyn_ros.bag.identify import (  # noqa: E402, I100
+from ident_bags import make_identification_bag, true_robot  # noqa: E402, I100
+from invdyn_ros.bag.identify import (  # noqa: E402
     DEFAULT_TERMS, identify, IdentifyOptions,
 )
 from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402
 from realdata import realdata  # noqa: E402
-from tools.ident_bags import make_identification_bag, true_robot  # noqa: E402
 
 
 def kuka(data: Path, terms, out: Path) -> None:

@@ -30,6 +30,15 @@ class ParametersError(InvdynError, ValueError):
     """A model-parameters file (or value) that cannot be applied; names file, item and field."""
 
 
+class SettingsError(InvdynError, ValueError):
+    """A node parameter's value that cannot be taken; ``parameter`` names it."""
+
+    def __init__(self, parameter: str, message: str) -> None:
+        """Refuse ``parameter`` for ``message`` (which says what was expected)."""
+        super().__init__(message)
+        self.parameter = parameter
+
+
 class SimulationError(InvdynError, ValueError):
     """A simulated robot that cannot be built or driven; names the joint, link or parameter."""
 

@@ -21,7 +21,7 @@ import subprocess
 import sys
 import time
 
-from tools.procs import console, stop
+from invdyn_ros.live.procs import console, stop
 
 ROOT = Path(__file__).resolve().parents[1]
 BAG = ROOT / 'bags' / 'arm7_excitation'

@@ -35,7 +35,7 @@ everything it saw:
   a 15 N contact push (force -z) from 40 % to 75 % of the run; each joint state uses the
   latest wrench;
 - `/reference_torques` (sensor_msgs/JointState, effort): Pinocchio's inverse dynamics at the
-  same states (`tools/pin_oracle.py`; mimic joints by projection, tip wrench by J^T F);
+  same states (`test/support/pin_oracle.py`; mimic joints by projection, tip wrench by J^T F);
 - `/feedforward_torques` (sensor_msgs/JointState, effort): what `invdyn_node` answered.
 
 invdyn_node pairs each joint state with the latest acceleration and tip wrench it has received.

@@ -6,7 +6,7 @@ For each bag a driver (this process, rclpy) publishes /robot_description (transi
 /joint_states along a smooth excitation (a sum of sines under a quintic fade-in/out, so the
 robot starts and ends at rest), /desired_accelerations consistent with it (the analytic second
 derivative), a changing /tip_wrench, and /reference_torques computed by Pinocchio at the same
-states (tools/pin_oracle.py). invdyn_node runs as its own process and answers on
+states (test/support/pin_oracle.py). invdyn_node runs as its own process and answers on
 /feedforward_torques; invdyn_record writes all six topics. Usage: `make bags`, or
 `python -m tools.make_bags [NAME ...] [--domain-id N]`.
 """
@@ -21,11 +21,11 @@ from typing import Optional
 
 from invdyn_ros.bag.explain import judge
 from invdyn_ros.cli.check import main as check_main
+from invdyn_ros.live.procs import console, ros_env, stop
 import numpy as np
+from pin_oracle import PinOracle
 from tools import trajectory_bag
 from tools.describe import write_readme
-from tools.pin_oracle import PinOracle
-from tools.procs import console, ros_env, stop
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

@@ -23,9 +23,9 @@ from typing import Optional, Tuple
 
 from invdyn_ros.bag.align import match_equal
 from invdyn_ros.bag.compare import efforts
+from invdyn_ros.live.procs import console, ros_env, stop
 import numpy as np
-from tools.pin_oracle import PinOracle
-from tools.procs import console, ros_env, stop
+from pin_oracle import PinOracle
 
 NAME = 'arm7_trajectory'
 URDF = 'arm7.urdf'

@@ -3,8 +3,10 @@
 invdyn_node's settings without rclpy: every parameter's default, range and meaning, and validation.
 
 :data:`PARAMETERS` is the one table of the node's parameters (the node builds its descriptors
-from it, the bag check takes its defaults from it) and :func:`validate` turns a full set of
-values into a frozen :class:`Settings` or answers the reason it cannot. Units are SI: gravity
+from it, the bag check takes its defaults from it, config/invdyn.yaml and the manual's table
+are generated from it) and :func:`validate` turns a full set of values into a frozen
+:class:`Settings` or raises :class:`~invdyn_ros.errors.SettingsError` naming the parameter at
+fault. Units are SI: gravity
 [m/s²] in the ``base_link`` frame, timeouts [s], payload mass [kg], CoM [m] in the ``tip_link``
 frame, inertia [kg m²] about the CoM in ``tip_link`` axes.
 """
@@ -13,11 +15,11 @@ import math
 import re
 import textwrap
 from typing import (
-    AbstractSet, Any, cast, Dict, List, Mapping, NamedTuple, Optional, Tuple, Union,
+    AbstractSet, Any, cast, Dict, List, Mapping, NamedTuple, Optional, Tuple,
 )
 
 from invdyn_ros.core.inertia import check_inertia
-from invdyn_ros.errors import InertiaError
+from invdyn_ros.errors import InertiaError, SettingsError
 from invdyn_ros.live.effort_limits import MODES as EFFORT_LIMIT_MODES
 from invdyn_ros.live.terms import FRICTION_VELOCITIES, TERMS, terms_problem
 import numpy as np
@@ -378,45 +380,72 @@ def topic_name_problem(name: str) -> str:
     return ''
 
 
-def _floats(value: Any, n: int, name: str) -> Union[Tuple[float, ...], str]:
+def _floats(value: Any, n: int, name: str) -> Tuple[float, ...]:
     try:
         out = tuple(float(x) for x in value)
     except (TypeError, ValueError):
-        return f'{name} must be {n} numbers, got {value!r}'
+        raise SettingsError(name, f'{name} must be {n} numbers, got {value!r}') from None
     if len(out) != n:
-        return f'{name} must have {n} values, got {len(out)}'
+        raise SettingsError(name, f'{name} must have {n} values, got {len(out)}')
     if not all(math.isfinite(x) for x in out):
-        return f'{name} must be finite, got {list(out)}'
+        raise SettingsError(name, f'{name} must be finite, got {list(out)}')
     return out
 
 
-def _timeout(value: Any, name: str) -> Union[float, str]:
+def _timeout(value: Any, name: str) -> float:
     try:
         out = float(value)
     except (TypeError, ValueError):
-        return f'{name} must be a number of seconds, got {value!r}'
+        raise SettingsError(name, f'{name} must be a number of seconds, got {value!r}') from None
     if not 0.0 <= out <= MAX_TIMEOUT:
-        return f'{name} must be in [0, {MAX_TIMEOUT:g}] s, got {out:g}'
+        raise SettingsError(name, f'{name} must be in [0, {MAX_TIMEOUT:g}] s, got {out:g}')
     return out
 
 
-def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Payload], str]:
+def _flag(values: Mapping[str, Any], name: str) -> bool:
+    value = values[name]
+    if not isinstance(value, bool):
+        raise SettingsError(name, f'{name} must be true or false, got {value!r}')
+    return value
+
+
+def _choice(values: Mapping[str, Any], name: str, allowed: Tuple[str, ...]) -> str:
+    value = values[name]
+    if value not in allowed:
+        hint = ''
+        if name in DEVELOPER_DEFAULTS:
+            hint = f' (its default comes from ${DEVELOPER_DEFAULTS[name]} when that is set)'
+        raise SettingsError(name, f'{name} must be {" or ".join(allowed)}, got {value!r}{hint}')
+    return cast(str, value)
+
+
+def _topic(values: Mapping[str, Any], name: str) -> str:
+    topic = values[name] or ''
+    problem = topic_name_problem(topic) if topic else ''
+    if problem:
+        raise SettingsError(name, f'{name} {topic!r} is not a valid topic name: {problem}')
+    return cast(str, topic)
+
+
+def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Optional[Payload]:
     com = _floats(values['payload.com'], 3, 'payload.com')
-    if isinstance(com, str):
-        return com
     inertia = _floats(values['payload.inertia'], 6, 'payload.inertia')
-    if isinstance(inertia, str):
-        return inertia
     # Finite but absurd numbers would overflow in the model instead of being refused here.
     if max(abs(x) for x in com) > MAX_PAYLOAD_COM:
-        return (f'payload.com must be within {MAX_PAYLOAD_COM:g} m of the tip_link origin in '
-                f'each axis, got {list(com)}')
+        raise SettingsError('payload.com', f'payload.com must be within {MAX_PAYLOAD_COM:g} m '
+                            f'of the tip_link origin in each axis, got {list(com)}')
     if max(abs(x) for x in inertia) > MAX_PAYLOAD_INERTIA:
-        return (f'payload.inertia components must be in the range [-{MAX_PAYLOAD_INERTIA:g}, '
-                f'{MAX_PAYLOAD_INERTIA:g}] kg m^2, got {list(inertia)}')
-    mass = float(values['payload.mass'])
+        raise SettingsError('payload.inertia', 'payload.inertia components must be in the '
+                            f'range [-{MAX_PAYLOAD_INERTIA:g}, {MAX_PAYLOAD_INERTIA:g}] kg m^2, '
+                            f'got {list(inertia)}')
+    try:
+        mass = float(values['payload.mass'])
+    except (TypeError, ValueError):
+        raise SettingsError('payload.mass', 'payload.mass must be a number of kg, got '
+                            f"{values['payload.mass']!r}") from None
     if not (math.isfinite(mass) and 0.0 <= mass <= MAX_PAYLOAD_MASS):
-        return f'payload.mass must be in [0, {MAX_PAYLOAD_MASS:g}] kg, got {mass:g}'
+        raise SettingsError('payload.mass', f'payload.mass must be in [0, '
+                            f'{MAX_PAYLOAD_MASS:g}] kg, got {mass:g}')
     if mass == 0.0 and not any(inertia):
         return None
     ixx, ixy, ixz, iyy, iyz, izz = inertia
@@ -424,149 +453,80 @@ def _payload(values: Mapping[str, Any], tip: Optional[str]) -> Union[Optional[Pa
         check_inertia(mass, np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]),
                       'payload: ')
     except InertiaError as err:
-        return str(err)
+        raise SettingsError('payload.inertia', str(err)) from None
     if tip is None:
-        return 'a payload needs tip_link, and tip_link is empty'
+        raise SettingsError('tip_link', 'a payload needs tip_link, and tip_link is empty')
     return mass, cast(Tuple[float, float, float], com), inertia
 
 
-def _observer_values(value: Any, name: str, positive: bool) -> Union[Tuple[float, ...], str]:
+def _observer_values(value: Any, name: str, positive: bool) -> Tuple[float, ...]:
     try:
         out = tuple(float(x) for x in value)
     except (TypeError, ValueError):
-        return f'{name} must be a list of numbers, got {value!r}'
+        raise SettingsError(name, f'{name} must be a list of numbers, got {value!r}') from None
     if not out:
-        return f'{name} must have one value or one per joint, got none'
+        raise SettingsError(name, f'{name} must have one value or one per joint, got none')
     for j, x in enumerate(out):
         if not math.isfinite(x) or (x <= 0.0 if positive else x < 0.0):
-            return (f'{name}[{j}] = {x!r}: must be finite and ' + ('> 0' if positive else '>= 0'))
+            raise SettingsError(name, f'{name}[{j}] = {x!r}: must be finite and '
+                                + ('> 0' if positive else '>= 0'))
     return out
 
 
-def validate(values: Mapping[str, Any]) -> Union[Settings, str]:
+def validate(values: Mapping[str, Any]) -> Settings:
     """
-    Check a full set of parameter values; answer :class:`Settings` or the reason they fail.
+    Check a full set of parameter values (one per PARAMETERS entry); return :class:`Settings`.
 
-    Only what needs no robot model is checked here; that the links and ``joints`` exist in the
-    URDF is checked when the model is built (:func:`invdyn_ros.live.feedforward.load`).
+    Raise :class:`~invdyn_ros.errors.SettingsError` naming the first parameter at fault. Only
+    what needs no robot model is checked here; that the links and ``joints`` exist in the URDF
+    is checked when the model is built (:func:`invdyn_ros.live.feedforward.load`).
     """
+    missing = [name for name in PARAMETERS if name not in values]
+    if missing:
+        raise SettingsError(missing[0], f'no value for {", ".join(missing)}')
     text = values['robot_description']
     if not isinstance(text, str):
-        return 'robot_description must be a string'
-    base = values['base_link'] or None
+        raise SettingsError('robot_description', 'robot_description must be a string')
     tip = values['tip_link'] or None
-    gravity = _floats(values['gravity'], 3, 'gravity')
-    if isinstance(gravity, str):
-        return gravity
     joints = tuple(values['joints'] or ())
     if any(not j for j in joints):
-        return 'joints must not contain an empty name'
+        raise SettingsError('joints', 'joints must not contain an empty name')
     dup = sorted({j for j in joints if joints.count(j) > 1})
     if dup:
-        return f'joints lists {", ".join(dup)} more than once'
-    topic = values['effort_command_topic'] or ''
-    if topic:
-        problem = topic_name_problem(topic)
-        if problem:
-            return f'effort_command_topic {topic!r} is not a valid topic name: {problem}'
-    acceleration_timeout = _timeout(values['acceleration_timeout'], 'acceleration_timeout')
-    if isinstance(acceleration_timeout, str):
-        return acceleration_timeout
-    wrench_timeout = _timeout(values['wrench_timeout'], 'wrench_timeout')
-    if isinstance(wrench_timeout, str):
-        return wrench_timeout
-    payload = _payload(values, tip)
-    if isinstance(payload, str):
-        return payload
-    strict = values['strict_inertia']
-    if not isinstance(strict, bool):
-        return f'strict_inertia must be true or false, got {strict!r}'
-    inputs = _inputs(values)
-    if isinstance(inputs, str):
-        return inputs
-    # The observer's rows are read with defaults: callers that predate them pass no values.
-    flags = {}
-    for name in ('observer.enabled', 'managed'):
-        flags[name] = values.get(name, DEFAULTS[name])
-        if not isinstance(flags[name], bool):
-            return f'{name} must be true or false, got {flags[name]!r}'
-    gain = _observer_values(values.get('observer.gain', DEFAULTS['observer.gain']),
-                            'observer.gain', positive=True)
-    if isinstance(gain, str):
-        return gain
-    threshold = _observer_values(values.get('observer.collision_threshold',
-                                            DEFAULTS['observer.collision_threshold']),
-                                 'observer.collision_threshold', positive=False)
-    if isinstance(threshold, str):
-        return threshold
-    tuning = _tuning(values)
-    if isinstance(tuning, str):
-        return tuning
-    return Settings(robot_description=text, base_link=base, tip_link=tip,
-                    gravity=cast(Tuple[float, float, float], gravity), joints=joints,
-                    effort_command_topic=topic, acceleration_timeout=acceleration_timeout,
-                    wrench_timeout=wrench_timeout, payload=payload, strict_inertia=strict,
-                    observer_enabled=flags['observer.enabled'], observer_gain=gain,
-                    observer_threshold=threshold, managed=flags['managed'], **inputs,
-                    **tuning)
-
-
-def _inputs(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
-    """Check the held inputs' parameters (feedforward_state, joint_state_hold, gravity_*)."""
-    state = values.get('feedforward_state', DEFAULTS['feedforward_state'])
-    if state not in FEEDFORWARD_STATES:
-        return f"feedforward_state must be 'measured' or 'desired', got {state!r}"
-    hold = _timeout(values.get('joint_state_hold', DEFAULTS['joint_state_hold']),
-                    'joint_state_hold')
-    if isinstance(hold, str):
-        return hold
-    topic = values.get('gravity_topic', '') or ''
-    if topic:
-        problem = topic_name_problem(topic)
-        if problem:
-            return f'gravity_topic {topic!r} is not a valid topic name: {problem}'
-    timeout = _timeout(values.get('gravity_timeout', DEFAULTS['gravity_timeout']),
-                       'gravity_timeout')
-    if isinstance(timeout, str):
-        return timeout
-    return {'feedforward_state': state, 'joint_state_hold': hold, 'gravity_topic': topic,
-            'gravity_timeout': timeout}
-
-
-def _tuning(values: Mapping[str, Any]) -> Union[Dict[str, Any], str]:
-    """Check the model-parameters and feed-forward-terms parameters."""
-    path = values.get('model_parameters_file', '')
-    if not isinstance(path, str):
-        return f'model_parameters_file must be a path (a string), got {path!r}'
-    updates = values.get('description_updates', DEFAULTS['description_updates'])
-    if updates not in DESCRIPTION_UPDATES:
-        return (f'description_updates must be {" or ".join(DESCRIPTION_UPDATES)}, '
-                f'got {updates!r}')
-    limits = values.get('effort_limits', DEFAULTS['effort_limits'])
-    if limits not in EFFORT_LIMIT_MODES:
-        return f'effort_limits must be {" or ".join(EFFORT_LIMIT_MODES)}, got {limits!r}'
-    dirs = tuple(values.get('model_parameters_dirs') or ())
+        raise SettingsError('joints', f'joints lists {", ".join(dup)} more than once')
+    dirs = tuple(values['model_parameters_dirs'] or ())
     relative = [d for d in dirs if not (isinstance(d, str) and d.startswith('/'))]
     if relative:
-        return f'model_parameters_dirs must be absolute paths, got {relative!r}'
-    urdf_dynamics = values.get('use_urdf_dynamics', False)
-    if not isinstance(urdf_dynamics, bool):
-        return f'use_urdf_dynamics must be true or false, got {urdf_dynamics!r}'
-    velocity = values.get('friction_velocity', 'measured')
-    if velocity not in FRICTION_VELOCITIES:
-        return (f'friction_velocity must be {" or ".join(FRICTION_VELOCITIES)}, '
-                f'got {velocity!r}')
-    terms = values.get('feedforward_terms', TERMS)
+        raise SettingsError('model_parameters_dirs', 'model_parameters_dirs must be absolute '
+                            f'paths, got {relative!r}')
+    path = values['model_parameters_file']
+    if not isinstance(path, str):
+        raise SettingsError('model_parameters_file', 'model_parameters_file must be a path (a '
+                            f'string), got {path!r}')
+    terms = values['feedforward_terms']
     problem = terms_problem(terms)
     if problem:
-        return f'feedforward_terms: {problem}'
-    choices = {}
-    for name, allowed in (('executor', EXECUTORS), ('hot_path', HOT_PATHS)):
-        choices[name] = values.get(name, DEFAULTS[name])
-        if choices[name] not in allowed:
-            return (f'{name} must be {" or ".join(allowed)}, got {choices[name]!r} (its '
-                    f'default comes from ${DEVELOPER_DEFAULTS[name]} when that is set)')
-    return {'model_parameters_file': path, 'model_parameters_dirs': dirs,
-            'description_updates': updates, 'effort_limits': limits,
-            'use_urdf_dynamics': urdf_dynamics,
-            'friction_velocity': velocity, 'feedforward_terms': tuple(terms), **choices}
+        raise SettingsError('feedforward_terms', f'feedforward_terms: {problem}')
+    return Settings(
+        robot_description=text, base_link=values['base_link'] or None, tip_link=tip,
+        gravity=cast(Tuple[float, float, float], _floats(values['gravity'], 3, 'gravity')),
+        joints=joints, effort_command_topic=_topic(values, 'effort_command_topic'),
+        acceleration_timeout=_timeout(values['acceleration_timeout'], 'acceleration_timeout'),
+        wrench_timeout=_timeout(values['wrench_timeout'], 'wrench_timeout'),
+        payload=_payload(values, tip), strict_inertia=_flag(values, 'strict_inertia'),
+        feedforward_state=_choice(values, 'feedforward_state', FEEDFORWARD_STATES),
+        joint_state_hold=_timeout(values['joint_state_hold'], 'joint_state_hold'),
+        gravity_topic=_topic(values, 'gravity_topic'),
+        gravity_timeout=_timeout(values['gravity_timeout'], 'gravity_timeout'),
+        observer_enabled=_flag(values, 'observer.enabled'),
+        observer_gain=_observer_values(values['observer.gain'], 'observer.gain', True),
+        observer_threshold=_observer_values(values['observer.collision_threshold'],
+                                            'observer.collision_threshold', False),
+        managed=_flag(values, 'managed'), model_parameters_file=path,
+        model_parameters_dirs=dirs,
+        description_updates=_choice(values, 'description_updates', DESCRIPTION_UPDATES),
+        effort_limits=_choice(values, 'effort_limits', EFFORT_LIMIT_MODES),
+        use_urdf_dynamics=_flag(values, 'use_urdf_dynamics'),
+        friction_velocity=_choice(values, 'friction_velocity', FRICTION_VELOCITIES),
+        feedforward_terms=tuple(terms), executor=_choice(values, 'executor', EXECUTORS),
+        hot_path=_choice(values, 'hot_path', HOT_PATHS))

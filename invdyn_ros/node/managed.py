@@ -29,6 +29,7 @@ parameter at configure, so that a launch system's transitions are the only thing
 import sys
 from typing import Any, List, Optional
 
+from invdyn_ros.errors import SettingsError
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import settings as settings_mod
 from invdyn_ros.node import lean
@@ -162,9 +163,10 @@ class ManagedInverseDynamicsNode(InverseDynamicsNode, LifecycleNode):
         for p in changed:
             if p.name in values:
                 values[p.name] = p.value
-        settings = settings_mod.validate(values)
-        if isinstance(settings, str):
-            return SetParametersResult(successful=False, reason=settings)
+        try:
+            settings = settings_mod.validate(values)
+        except SettingsError as err:
+            return SetParametersResult(successful=False, reason=str(err))
         self._pending = (values, settings, None)
         return SetParametersResult(successful=True)
 

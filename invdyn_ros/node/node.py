@@ -21,6 +21,7 @@ from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from invdyn_ros.errors import SettingsError
 from invdyn_ros.live import feedforward
 from invdyn_ros.live import observer_path
 from invdyn_ros.live import settings as settings_mod
@@ -115,9 +116,10 @@ class InverseDynamicsNode(Node):
         except ParameterException as err:
             raise StartupError(f'bad parameter: {err}') from None
         self._values = params.read(self)
-        settings = settings_mod.validate(self._values)
-        if isinstance(settings, str):
-            raise StartupError(f'bad parameter: {settings}')
+        try:
+            settings = settings_mod.validate(self._values)
+        except SettingsError as err:
+            raise StartupError(f'bad parameter: {err}') from None
         self._settings = settings
         self._pending = None
         self._update_refused = ''
@@ -157,7 +159,7 @@ class InverseDynamicsNode(Node):
             cfg, _, _ = self._update(settings.robot_description, lambda: self._load(settings))
             self._check_context()
             if isinstance(cfg, str):
-                if cfg.startswith(feedforward.PARAMETERS_FILE):
+                if _culprit(cfg) == feedforward.PARAMETERS_FILE:
                     raise StartupError(f'{cfg}; the node does not start')
                 raise StartupError(f'robot_description parameter does not load: {cfg}')
             self._install(cfg, 'the robot_description parameter')
@@ -453,9 +455,10 @@ class InverseDynamicsNode(Node):
             return SetParametersResult(successful=True)
         for p in ours:
             values[p.name] = p.value
-        settings = settings_mod.validate(values)
-        if isinstance(settings, str):
-            return SetParametersResult(successful=False, reason=settings)
+        try:
+            settings = settings_mod.validate(values)
+        except SettingsError as err:
+            return SetParametersResult(successful=False, reason=str(err))
         if not self._follows_topic and not settings.robot_description:
             return SetParametersResult(successful=False, reason=(
                 'robot_description cannot be emptied: this node was started with one '
@@ -555,9 +558,15 @@ class InverseDynamicsNode(Node):
 
 
 def _culprit(reason: str) -> str:
-    """Return the topic/parameter a load's refusal is counted under (``<it>/invalid``)."""
-    return ('model_parameters_file' if reason.startswith(feedforward.PARAMETERS_FILE)
-            else 'robot_description')
+    """
+    Return the topic/parameter a load's refusal is counted under (``<it>/invalid``).
+
+    The parameters file's own refusals count under it; every other (the URDF, the joints, an
+    observer gain that does not fit the model) under the description that was being loaded.
+    """
+    if isinstance(reason, feedforward.Refusal) and reason.parameter == feedforward.PARAMETERS_FILE:
+        return feedforward.PARAMETERS_FILE
+    return 'robot_description'
 
 
 def main(args=None, node_class: Optional[Callable[[], type]] = None) -> int:

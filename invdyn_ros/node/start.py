@@ -21,3 +21,8 @@ def main(args: Optional[List[str]] = None) -> int:
     lean.import_numba()   # before anything else imports it: see node/lean.py
     from invdyn_ros.node.managed import main as run_node
     return run_node(args)
+
+
+if __name__ == '__main__':
+    import sys
+    sys.exit(main())

@@ -15,6 +15,16 @@ from invdyn_ros.live.trajectory import NS
 import numpy as np
 
 
+def joint_vector(values, n: int) -> Union[np.ndarray, str]:
+    """Return ``values`` as a copy of ``n`` finite floats (a torque per joint), or why not."""
+    vec = np.array(values, dtype=float)
+    if vec.shape != (n,):
+        return f'{vec.size} values for {n} joints'
+    if not np.all(np.isfinite(vec)):
+        return 'a value is NaN or infinite'
+    return vec
+
+
 class FeedforwardReader:
     """Stamp and effort of sensor_msgs/JointState bytes, the layout walked once per layout."""
 
@@ -45,12 +55,12 @@ class FeedforwardReader:
         layout = self._known(buf)
         if isinstance(layout, str):
             return layout
-        effort = np.frombuffer(buf, dtype=layout.dtype, count=len(self._joints),
-                               offset=self._effort)
-        if not np.all(np.isfinite(effort)):
-            return 'a value is NaN or infinite'
+        effort = joint_vector(np.frombuffer(buf, dtype=layout.dtype, count=len(self._joints),
+                                            offset=self._effort), len(self._joints))
+        if isinstance(effort, str):
+            return effort
         sec, nsec = struct.unpack_from(layout.order + 'iI', buf, 4)
-        return sec * NS + nsec, effort.astype(float)
+        return sec * NS + nsec, effort
 
 
 class TrajectoryFields(NamedTuple):

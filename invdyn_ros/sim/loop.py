@@ -19,13 +19,13 @@ from dataclasses import dataclass, field
 import json
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import tempfile
 import time
 from typing import Any, Dict, List, Optional, Sequence
 
+from invdyn_ros.live.procs import console, ros_env, stop
 from invdyn_ros.live.trajectory import NS
 import numpy as np
 import yaml
@@ -71,38 +71,11 @@ def pd_gains(urdf: str, q0: Sequence[float], frequency: float = 8.0,
     return {'pd.kp': (omega * omega * m).tolist(), 'pd.kd': (2.0 * damping * omega * m).tolist()}
 
 
-def ros_env(domain_id: int) -> Dict[str, str]:
-    """Return a child's environment: loopback discovery on ``domain_id``, unbuffered output."""
-    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
-                ROS_DOMAIN_ID=str(domain_id))
-
-
-def console(name: str) -> List[str]:
-    """Return the command of console script ``name`` of this venv, or its ``python -m``."""
-    script = Path(sys.executable).parent / name
-    return [str(script)] if script.exists() else [sys.executable, '-m', {
-        'invdyn_node': 'invdyn_ros.node.start', 'invdyn_sim': 'invdyn_ros.sim.node',
-        'invdyn_record': 'invdyn_ros.cli.record', 'invdyn_excite': 'invdyn_ros.cli.excite',
-        'invdyn_identify': 'invdyn_ros.cli.identify'}[name]]
-
-
 def params_file(path: Path, node: str, values: Dict[str, Any]) -> Path:
     """Write ``values`` as a ROS 2 parameters file for node name ``node``; return ``path``."""
     path.write_text(yaml.safe_dump({f'/**/{node}': {'ros__parameters': values}}),
                     encoding='utf-8')
     return path
-
-
-def stop(proc: Optional[subprocess.Popen], timeout: float = 20.0) -> None:
-    """SIGINT ``proc`` and wait ``timeout`` [s]; kill it if it is still running then."""
-    if proc is None or proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
 
 
 def trajectory_points(path: Path) -> Dict[str, Any]:
@@ -232,7 +205,7 @@ def run_trial(trial: Trial, urdf: str, traj: Dict[str, Any], workdir: Path, doma
             raise RuntimeError(f'trial {trial.name}: invdyn_sim failed (see {log.name})')
     finally:
         for proc in reversed(procs):
-            stop(proc)
+            stop(proc, Path(proc.args[0]).name)
         log.close()
     result: Dict[str, Any] = json.loads(report.read_text(encoding='utf-8'))
     return result

@@ -45,7 +45,7 @@ from invdyn_ros.live.trajectory import NS
 from invdyn_ros.node import params
 from invdyn_ros.sim.control import (
     gains_problem, pd_held_torque, per_joint, percentiles, Tracker, TrackingError)
-from invdyn_ros.sim.inputs import FeedforwardReader, trajectory_fields
+from invdyn_ros.sim.inputs import FeedforwardReader, joint_vector, trajectory_fields
 from invdyn_ros.sim.robot import joint_positions, SimRobot
 from invdyn_ros.sim.settings import PARAMETERS, RUNTIME, SimSettings, validate
 import numpy as np
@@ -191,12 +191,9 @@ class SimNode(Node):
         robot = self.robot
         if robot is None:
             return None
-        vec = np.asarray(values, dtype=float)
-        if vec.shape != (robot.nq,):
-            self._refuse(what, f'{vec.size} values for {robot.nq} joints')
-            return None
-        if not np.all(np.isfinite(vec)):
-            self._refuse(what, 'a value is NaN or infinite')
+        vec = joint_vector(values, robot.nq)
+        if isinstance(vec, str):
+            self._refuse(what, vec)
             return None
         return vec
 

@@ -189,7 +189,7 @@ class SimRobot:
     def set_velocity_gain(self, kd: np.ndarray) -> None:
         """Let each step also apply −kd·v [N m | N], integrated implicitly (see :meth:`step`)."""
         self._kd = np.array(kd, dtype=float)
-        self.model.dof_damping[self._dof] = self._viscous[:self.nq] + self._kd
+        self.model.dof_damping[self._dof] = self._viscous + self._kd
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         """

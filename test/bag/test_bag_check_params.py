@@ -9,17 +9,17 @@ import json
 import re
 
 from bagfactory import excitation, make_bag, URDF_DIR, wrenches
+from ident_bags import make_identification_bag, true_robot
 from invdyn_ros import ModelParameters, RobotModel
 from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.bag.stats import Summary
 from invdyn_ros.cli.check import main
 from invdyn_ros.cli.identify import main as identify_main
 import numpy as np
+from pin_oracle import PinOracle
 import pinocchio as pin
 import pytest
 from test_bag_stream import rough_bag
-from tools.ident_bags import make_identification_bag, true_robot
-from tools.pin_oracle import PinOracle
 
 ARM = (URDF_DIR / 'arm7.urdf').read_text()
 NAMES = [f'joint{k}' for k in range(1, 8)]

@@ -8,7 +8,7 @@ acceleration-only trajectory, one-point messages in between, and four refused tr
 points are samples of random polynomials of each rule's degree, so the spline is that polynomial
 and the expected q_d, v_d, a_d at every joint state's stamp are its closed form (and the
 before-first / after-last / stale rules written out here, not taken from the code). Torques are
-compared with Pinocchio's (tools/pin_oracle.py) at those states.
+compared with Pinocchio's (test/support/pin_oracle.py) at those states.
 """
 import json
 

@@ -18,9 +18,9 @@ from invdyn_ros.bag.bagio import BagReader
 from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.cli.check import main
 import numpy as np
+from pin_oracle import urdf_text
 import pytest
 from simulate import even_stamps, NS, simulate, uneven_stamps
-from tools.pin_oracle import urdf_text
 
 K = 40.0
 TOL = 2e-3

@@ -15,8 +15,8 @@ from invdyn_ros.bag.identify_checks import regressor_base
 from invdyn_ros.bag.urdf_info import joint_limits
 from invdyn_ros.cli.excite import main
 import numpy as np
+from pin_oracle import URDF_DIR
 import pytest
-from tools.pin_oracle import URDF_DIR
 import yaml
 
 URDF = str(URDF_DIR / 'ur6.urdf')

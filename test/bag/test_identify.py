@@ -3,22 +3,22 @@
 invdyn_identify on bags made in tmp_path from a robot whose parameters are known.
 
 The true robot is arm7 with every link's inertial changed, random friction and armature, and 1 %
-effort noise (tools/ident_bags.py: its torque is the RNEA of the changed URDF plus the joint
+effort noise (test/support/ident_bags.py: its torque is the RNEA of the changed URDF plus the joint
 terms). The fit sees one trajectory; validation is a different trajectory.
 """
 import json
 
+from ident_bags import (
+    make_identification_bag, random_motion, true_robot, TrueRobot, write_joint_states,
+)
 from invdyn_ros import ModelParameters, RobotModel
 from invdyn_ros.bag.identify import identify, IdentifyOptions
 from invdyn_ros.bag.identify_data import read_samples
 from invdyn_ros.cli.identify import main
 from invdyn_ros.core import inertial_params as ip
 import numpy as np
+from pin_oracle import URDF_DIR
 import pytest
-from tools.ident_bags import (
-    make_identification_bag, random_motion, true_robot, TrueRobot, write_joint_states,
-)
-from tools.pin_oracle import URDF_DIR
 
 URDF = str(URDF_DIR / 'arm7.urdf')
 XML = (URDF_DIR / 'arm7.urdf').read_text()

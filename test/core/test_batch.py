@@ -18,8 +18,8 @@ from invdyn_ros.core.kernels import batch
 from invdyn_ros.core.kernels import dynamics as dyn
 from invdyn_ros.core.kernels.status import BadShape, NonFiniteInput, NonFiniteResult
 import numpy as np
+from pin_oracle import assert_close, BUNDLED, PinOracle, urdf_text
 import pytest
-from tools.pin_oracle import assert_close, BUNDLED, PinOracle, urdf_text
 
 ROOT = Path(__file__).resolve().parents[2]
 GRAVITY = (0.0, 4.9, -8.5)    # tilted, so that no axis is special [m/s²]

@@ -9,8 +9,8 @@ symbols Γ_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i). Errors 
 """
 from invdyn_ros import ModelParameters, RobotModel, StateError
 import numpy as np
+from pin_oracle import assert_close, BUNDLED, PinOracle, random_states, urdf_text
 import pytest
-from tools.pin_oracle import assert_close, BUNDLED, PinOracle, random_states, urdf_text
 
 TOL = 1e-9
 FD_STEP = 1e-6

@@ -10,8 +10,8 @@ the wrench the tip exerts on the environment, in the tip_link frame.
 from invdyn_ros import RobotModel
 from invdyn_ros.core.model import BATCH_KERNEL_MIN
 import numpy as np
+from pin_oracle import BUNDLED, random_states, urdf_text
 import pytest
-from tools.pin_oracle import BUNDLED, random_states, urdf_text
 
 GRAVITY = (0.3, 4.9, -8.5)
 TIPS = {'arm7': 'tool0', 'ur6': 'tool0', 'iiwa7': 'tool0', 'hand': 'thumb_tip',

@@ -9,9 +9,9 @@ dynamics with every term; batches equal single states; friction with zero offset
 from invdyn_ros import ModelParameters, ParametersError, RobotModel
 from invdyn_ros.errors import DynamicsError
 import numpy as np
+from pin_oracle import assert_close, BUNDLED, PinOracle, random_states, urdf_text
 import pinocchio as pin
 import pytest
-from tools.pin_oracle import assert_close, BUNDLED, PinOracle, random_states, urdf_text
 
 RNG = np.random.default_rng(3)
 

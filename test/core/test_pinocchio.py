@@ -10,11 +10,11 @@ BATCH_KERNEL_MIN, so the blocked SIMD kernel (not only the per-sample one) meets
 from invdyn_ros import RobotModel
 from invdyn_ros.core.model import BATCH_KERNEL_MIN
 import numpy as np
-import pytest
-from tools.pin_oracle import (
+from pin_oracle import (
     assert_close, BUNDLED, is_tree, joint_types, mimic_table, PinOracle, random_states,
     urdf_text,
 )
+import pytest
 
 TOL = 1e-9
 GRAVITY = (0.0, 4.9, -8.5)

@@ -14,9 +14,9 @@ import sys
 from invdyn_ros import RobotModel, StateError
 from invdyn_ros.core import inertial_params as ip
 import numpy as np
+from pin_oracle import BUNDLED, PinOracle, random_states, urdf_text
 import pinocchio as pin
 import pytest
-from tools.pin_oracle import BUNDLED, PinOracle, random_states, urdf_text
 
 GRAVITY = (0.3, 4.9, -8.5)
 NO_MIMIC = ('arm7', 'iiwa7', 'ur6')

@@ -8,9 +8,9 @@ which cannot mimic a mimic joint, checks the loader's chain resolution. Units SI
 """
 from invdyn_ros import RobotModel
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states
 import pinocchio as pin
 import pytest
-from tools.pin_oracle import assert_close, PinOracle, random_states
 
 TOL = 1e-9
 GRAVITY = (0.0, 4.9, -8.5)
@@ -83,7 +83,7 @@ def test_chain_against_pinocchio_mimic_true(chain):
 
 
 def test_chain_against_pinocchio_with_independent_joints(chain):
-    """The mimic-free Pinocchio model, states mapped by the chain (tools/pin_oracle.py)."""
+    """The mimic-free Pinocchio model, states mapped by the chain (test/support/pin_oracle.py)."""
     model, q, v, a = chain
     oracle = PinOracle(_robot(CHAIN), model.joint_names, GRAVITY)
     assert_close(model.inverse_dynamics(q, v, a), oracle.inverse_dynamics(q, v, a), TOL,

@@ -18,9 +18,9 @@ import xml.etree.ElementTree as ElementTree
 from invdyn_ros import RobotModel
 from invdyn_ros.core.model import BATCH_KERNEL_MIN
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states
 import pinocchio as pin
 import pytest
-from tools.pin_oracle import assert_close, PinOracle, random_states
 
 TOL = 1e-9
 GRAVITY = (0.7, -3.1, -9.0)

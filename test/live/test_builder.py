@@ -6,8 +6,8 @@ from invdyn_ros import RobotModel, URDFError
 from invdyn_ros.live import builder as builder_mod, model_cache
 from invdyn_ros.live.builder import ModelBuilder
 import numpy as np
+from pin_oracle import BUNDLED, random_states, urdf_text
 import pytest
-from tools.pin_oracle import BUNDLED, random_states, urdf_text
 
 TIPS = {'arm7': 'tool0', 'iiwa7': 'tool0', 'ur6': 'tool0', 'hand': 'f1_tip',
         'dual_arm': 'left_tool0'}

@@ -8,13 +8,14 @@ a linear acceleration) for the sampled values, Pinocchio for the torques.
 import math
 
 from invdyn_ros import RobotModel
+from invdyn_ros.errors import SettingsError
 from invdyn_ros.live import cdr, inputs
 from invdyn_ros.live.settings import validate
 from invdyn_ros.live.trajectory import build, NS
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states, urdf_text
 import pytest
 from test_torque_path import ARM, config, header, js, Path, STORE, T, TIP
-from tools.pin_oracle import assert_close, PinOracle, random_states, urdf_text
 
 NAMES = [f'joint{i}' for i in range(1, 8)]
 START = 50 * NS
@@ -288,7 +289,6 @@ def test_new_parameters_validated_in_settings():
     base = {**DEFAULTS, 'robot_description': ARM}
     ok = validate({**base, 'feedforward_state': 'desired', 'joint_state_hold': 0.05,
                    'gravity_topic': '/imu/gravity', 'gravity_timeout': 0.0})
-    assert not isinstance(ok, str), ok
     assert (ok.feedforward_state, ok.joint_state_hold, ok.gravity_topic,
             ok.gravity_timeout) == ('desired', 0.05, '/imu/gravity', 0.0)
     for values, word in (({'feedforward_state': 'commanded'}, 'feedforward_state'),
@@ -296,8 +296,9 @@ def test_new_parameters_validated_in_settings():
                          ({'joint_state_hold': 61.0}, 'joint_state_hold'),
                          ({'gravity_topic': 'imu//g'}, 'gravity_topic'),
                          ({'gravity_timeout': float('nan')}, 'gravity_timeout')):
-        problem = validate({**base, **values})
-        assert isinstance(problem, str) and word in problem, (values, problem)
+        with pytest.raises(SettingsError) as err:
+            validate({**base, **values})
+        assert err.value.parameter == word and word in str(err.value), (values, err.value)
     assert {'feedforward_state', 'joint_state_hold', 'gravity_timeout'} <= RUNTIME
     assert 'gravity_topic' not in RUNTIME
     assert PARAMETERS['joint_state_hold'].fp_range == (0.0, 60.0)

@@ -17,9 +17,9 @@ from invdyn_ros.live.observer import (
     SINGULAR_REGION,
 )
 import numpy as np
+from pin_oracle import PinOracle, urdf_text
 import pytest
 from simulate import even_stamps, NS, simulate, uneven_stamps
-from tools.pin_oracle import PinOracle, urdf_text
 
 K = 40.0
 TOL = 2e-3

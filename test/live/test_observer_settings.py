@@ -2,10 +2,11 @@
 """The observer's and the managed node's rows of the settings table, validated without rclpy."""
 import re
 
+from invdyn_ros.errors import SettingsError
 from invdyn_ros.live import feedforward, observer_path
 from invdyn_ros.live.settings import DEFAULTS, PARAMETERS, validate
+from pin_oracle import urdf_text
 import pytest
-from tools.pin_oracle import urdf_text
 
 ARM = urdf_text('arm7')
 
@@ -27,9 +28,10 @@ def test_defaults_are_off():
     ('observer.enabled', 'yes', 'observer.enabled must be true or false'),
     ('managed', 1, 'managed must be true or false')])
 def test_bad_values_are_refused_naming_the_parameter(name, value, reason):
-    answer = validate({**DEFAULTS, name: value})
-    assert isinstance(answer, str)
-    assert re.search(reason, answer), answer
+    with pytest.raises(SettingsError) as err:
+        validate({**DEFAULTS, name: value})
+    assert err.value.parameter == name
+    assert re.search(reason, str(err.value)), err.value
 
 
 def test_per_joint_values_are_checked_against_the_model():

@@ -11,8 +11,8 @@ from invdyn_ros.live import feedforward
 from invdyn_ros.live.builder import ModelBuilder
 from invdyn_ros.live.settings import DEFAULTS, validate
 import numpy as np
+from pin_oracle import urdf_text
 import pytest
-from tools.pin_oracle import urdf_text
 
 ARM = urdf_text('arm7')
 TIP = 'tool0'
@@ -44,9 +44,7 @@ A = np.array([1.0, -0.5, 0.3, 2.0, -1.0, 0.4, 3.0])
 
 def settings(**values):
     """Return validated settings for arm7 (tip tool0) with ``values``."""
-    out = validate({**DEFAULTS, 'robot_description': ARM, 'tip_link': TIP, **values})
-    assert not isinstance(out, str), out
-    return out
+    return validate({**DEFAULTS, 'robot_description': ARM, 'tip_link': TIP, **values})
 
 
 @pytest.fixture(scope='module')

@@ -10,13 +10,13 @@ import itertools
 
 from invdyn_ros import ModelParameters, RobotModel
 from invdyn_ros.description.parameters import Friction, JointParameters
-from invdyn_ros.errors import StateError
+from invdyn_ros.errors import SettingsError, StateError
 from invdyn_ros.live import feedforward
 from invdyn_ros.live.settings import DEFAULTS, validate
 from invdyn_ros.live.terms import feedforward_torques, TERMS, terms_problem
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states, urdf_text
 import pytest
-from tools.pin_oracle import assert_close, PinOracle, random_states, urdf_text
 
 ARM = urdf_text('arm7')
 TIP = 'tool0'
@@ -33,7 +33,6 @@ def config(terms=TERMS, payload=None, **values):
     """Return a loaded configuration for arm7 (tip tool0) with ``terms`` and the PARAMS."""
     settings = validate({**DEFAULTS, 'robot_description': ARM, 'tip_link': TIP,
                          'feedforward_terms': list(terms), **values})
-    assert not isinstance(settings, str), settings
     base = RobotModel.from_urdf_string(ARM, tip_link=TIP)
     if payload is not None:
         settings = validate({**DEFAULTS, 'robot_description': ARM, 'tip_link': TIP,
@@ -160,12 +159,14 @@ def test_unused_velocity_is_still_checked(states):
 ])
 def test_bad_terms_are_refused(value, reason):
     assert reason in terms_problem(value)
-    out = validate({**DEFAULTS, 'feedforward_terms': value})
-    assert isinstance(out, str) and out.startswith('feedforward_terms: ') and reason in out
+    with pytest.raises(SettingsError) as err:
+        validate({**DEFAULTS, 'feedforward_terms': value})
+    assert err.value.parameter == 'feedforward_terms'
+    assert str(err.value).startswith('feedforward_terms: ') and reason in str(err.value)
 
 
 def test_friction_velocity_values():
     assert validate({**DEFAULTS, 'friction_velocity': 'desired'}).friction_velocity == 'desired'
-    out = validate({**DEFAULTS, 'friction_velocity': 'commanded'})
-    assert isinstance(out, str) and 'friction_velocity' in out and 'commanded' in out
+    with pytest.raises(SettingsError, match="friction_velocity .*'commanded'"):
+        validate({**DEFAULTS, 'friction_velocity': 'commanded'})
     assert validate(DEFAULTS).feedforward_terms == TERMS

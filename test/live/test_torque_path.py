@@ -14,8 +14,8 @@ from invdyn_ros.live import feedforward
 from invdyn_ros.live.settings import DEFAULTS, validate
 from invdyn_ros.live.torque_path import TorquePath
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states, urdf_text
 import pytest
-from tools.pin_oracle import assert_close, PinOracle, random_states, urdf_text
 
 STORE = ros2_typestore()
 T = STORE.types

@@ -136,5 +136,5 @@ def model():
 def oracle(model):
     """Return Pinocchio for arm7 in the model's joint order."""
     from node_harness import ARM
-    from tools.pin_oracle import PinOracle
+    from pin_oracle import PinOracle
     return PinOracle(ARM, model.joint_names)

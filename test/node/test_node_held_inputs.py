@@ -14,10 +14,10 @@ from geometry_msgs.msg import Vector3Stamped
 from invdyn_ros import ModelParameters, RobotModel
 from node_harness import ARM, Harness, NAMES, overrides, Q
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states, urdf_text
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from tools.pin_oracle import assert_close, PinOracle, random_states, urdf_text
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 NS = 1_000_000_000

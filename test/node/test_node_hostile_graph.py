@@ -23,6 +23,7 @@ from invdyn_ros import RobotModel
 from invdyn_ros.bag.msgs import joint_state_cdr
 from node_harness import ARM, NAMES, Q
 import numpy as np
+from pin_oracle import urdf_text
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 import rclpy
@@ -32,7 +33,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from test_node_hostile_files import hostile_files, rss_kb, SECRET
 from test_node_process import params_file, Peer, start, stop
-from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory
 
 RATE = 1000.0

@@ -11,10 +11,10 @@ from node_harness import (
     ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, trajectory, wrench_msg,
 )
 import numpy as np
+from pin_oracle import urdf_text
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory
 
 

@@ -12,11 +12,13 @@ import subprocess
 import time
 
 from invdyn_ros import RobotModel
+from invdyn_ros.live.procs import ros_env, VENV_BIN
 from invdyn_ros.node.managed import ManagedInverseDynamicsNode
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, Q, TIMEOUT
 import numpy as np
+from pin_oracle import urdf_text
 import pytest
 from rcl_interfaces.msg import Log
 import rclpy
@@ -24,8 +26,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from tools.pin_oracle import urdf_text
-from tools.procs import ros_env, VENV_BIN
 import yaml
 
 INPUTS = ('joint_states', 'desired_accelerations', 'tip_wrench')

@@ -14,10 +14,10 @@ from invdyn_ros import ModelParameters, RobotModel
 from native_support import compiled, first_then_compiled, settle
 from node_harness import ARM, Harness, NAMES, overrides, Q, trajectory, wrench_msg
 import numpy as np
+from pin_oracle import assert_close, random_states
 import pytest
 import test_node_inputs as inputs
 from test_node_params import FILE   # the parameters file those tests load
-from tools.pin_oracle import assert_close, random_states
 
 TIP = 'tool0'
 HELD = 2.0

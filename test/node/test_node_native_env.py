@@ -14,12 +14,12 @@ import subprocess
 import sys
 import time
 
+from invdyn_ros.live.procs import ros_env, VENV_BIN
 from invdyn_ros.node import native_build
 from node_harness import ARM, NAMES, Q
 import numpy as np
 import pytest
 from test_node_process import CONFIG, params_file, Peer, start, stop
-from tools.procs import ros_env, VENV_BIN
 
 
 def first_answer_and_log(ns: str, tmp_path, ros_context, hot_path=None, **env: str):

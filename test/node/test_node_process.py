@@ -10,16 +10,16 @@ import threading
 import time
 
 from invdyn_ros import RobotModel
+from invdyn_ros.live.procs import ros_env, VENV_BIN
 from node_harness import ARM, NAMES, Q
 import numpy as np
+from pin_oracle import urdf_text
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from tools.pin_oracle import urdf_text
-from tools.procs import ros_env, VENV_BIN
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -7,12 +7,12 @@ from invdyn_ros import RobotModel
 from invdyn_ros.node.node import InverseDynamicsNode, StartupError
 from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, unique_namespace
 import numpy as np
+from pin_oracle import assert_close, PinOracle, urdf_text
 import pytest
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
-from tools.pin_oracle import assert_close, PinOracle, urdf_text
 
 UR = urdf_text('ur6')
 HEAVY_HAND = ARM.replace('<mass value="0.73"/>', '<mass value="1.73"/>')

@@ -5,9 +5,9 @@ import time
 from diagnostic_msgs.msg import DiagnosticStatus
 from node_harness import ARM, Harness, overrides, Q, trajectory, wrench_msg
 import numpy as np
+from pin_oracle import assert_close, PinOracle, random_states
 import pinocchio as pin
 import pytest
-from tools.pin_oracle import assert_close, PinOracle, random_states
 
 TIP = 'tool0'
 EXTRA = ('gripper_finger_joint', 'wheel_left_joint')

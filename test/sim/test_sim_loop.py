@@ -77,7 +77,7 @@ def test_the_node_drives_the_sim_through_effort_commands(tmp_path):
                 '--ros-args', '--params-file', str(sim_file)], env=env, capture_output=True,
                 text=True, timeout=300)
         finally:
-            loop.stop(node)
+            loop.stop(node, 'invdyn_node')
         assert sim.returncode == 0, sim.stderr
         reports[name] = json.loads(report.read_text())
     assert reports['floats']['counts']['in_time'] == 1001

@@ -145,7 +145,7 @@ def oracle_torques(urdf: str, model, traj: Trajectory, wrench: Optional[np.ndarr
     `wrench` (N, 6) = (m, f) is exerted by the model's tip link; given in `wrench_frame` (any
     link; '' = the tip link) it is re-expressed at the tip with Pinocchio's kinematics, not ours.
     """
-    from tools.pin_oracle import PinOracle
+    from pin_oracle import PinOracle
     oracle = PinOracle(urdf, model.joint_names, base_link=model.base_link)
     tip = model.tip_link
     if wrench is not None and wrench_frame not in ('', tip):
@@ -163,7 +163,7 @@ def make_bag(path: Path, model, traj: Trajectory, *, xml: Optional[str] = None,
     Write a bag of `traj` for `model`: effort/reference = Pinocchio's torques for them.
 
     The torques come from `urdf` (default `xml`, the text put on /robot_description) through
-    tools/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
+    test/support/pin_oracle.py, independent of the RobotModel under test. Accelerations go out as
     invdyn_node takes them (`accel_type` 'trajectory': a one-point JointTrajectory) or as a
     JointState with the accelerations in `position` ('joint_state'). `tau` (N, n) replaces the
     torques (an oracle with more terms than Pinocchio's rigid body, e.g. friction).

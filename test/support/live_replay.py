@@ -5,8 +5,8 @@ import subprocess
 import sys
 from typing import Sequence, Tuple
 
+from invdyn_ros.live.procs import finish, ros_env
 from tools.demo import first_joint_state, Probe
-from tools.procs import finish, ros_env
 
 
 def _start(args: Sequence[str]) -> subprocess.Popen:

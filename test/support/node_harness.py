@@ -19,6 +19,7 @@ from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.node import executor as executors
 from invdyn_ros.node.node import InverseDynamicsNode
 import numpy as np
+from pin_oracle import urdf_text
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -26,7 +27,6 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
-from tools.pin_oracle import urdf_text
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 TIMEOUT = 5.0

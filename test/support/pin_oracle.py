@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ElementTree
 import numpy as np
 import pinocchio as pin
 
-URDF_DIR = Path(__file__).resolve().parents[1] / 'urdf'
+URDF_DIR = Path(__file__).resolve().parents[2] / 'urdf'
 BUNDLED = tuple(sorted(p.stem for p in URDF_DIR.glob('*.urdf')))
 
 

@@ -1,17 +1,27 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""Child processes of the demo, the bag makers and the tests: environment, command, stop."""
+"""
+Child processes of the console scripts: their environment, their command, their stop.
+
+For whatever starts invdyn's executables as children (``make sim``'s loop, the demo, the bag
+makers, the tests): loopback DDS discovery on a domain of the caller's, unbuffered output, the
+script of this interpreter's venv (or ``python -m`` of its module where it is not installed),
+SIGINT then a kill. No rclpy.
+"""
 import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 CONSOLE_MODULES = {
-    'invdyn_node': 'invdyn_ros.node.managed',
+    'invdyn_node': 'invdyn_ros.node.start',
     'invdyn_check': 'invdyn_ros.cli.check',
     'invdyn_play': 'invdyn_ros.cli.play',
     'invdyn_record': 'invdyn_ros.cli.record',
+    'invdyn_identify': 'invdyn_ros.cli.identify',
+    'invdyn_excite': 'invdyn_ros.cli.excite',
+    'invdyn_sim': 'invdyn_ros.sim.node',
 }
 """Each console script's module, run with ``python -m`` where the script is not installed."""
 VENV_BIN = Path(sys.executable).parent
@@ -37,7 +47,8 @@ def console(name: str) -> List[str]:
     return [sys.executable, '-m', CONSOLE_MODULES[name]]
 
 
-def stop(proc: Optional[subprocess.Popen], what: str, timeout: float = 20.0) -> Optional[int]:
+def stop(proc: 'Optional[subprocess.Popen[Any]]', what: str,
+         timeout: float = 20.0) -> Optional[int]:
     """SIGINT ``proc`` and wait; kill it, saying so on stderr, if it outlives ``timeout`` [s]."""
     if proc is None:
         return None
@@ -51,7 +62,7 @@ def stop(proc: Optional[subprocess.Popen], what: str, timeout: float = 20.0) -> 
         return proc.wait()
 
 
-def finish(proc: subprocess.Popen, timeout: float = 60.0,
+def finish(proc: 'subprocess.Popen[str]', timeout: float = 60.0,
            interrupt: bool = False) -> Tuple[int, str, Optional[str]]:
     """
     Wait for a child process (after SIGINT if ``interrupt``); return (status, stdout, stderr).
@@ -66,5 +77,5 @@ def finish(proc: subprocess.Popen, timeout: float = 60.0,
     except subprocess.TimeoutExpired:
         proc.kill()
         out, err = proc.communicate()
-        raise AssertionError(f'{proc.args} did not finish:\n{err or out}')
+        raise AssertionError(f'{proc.args!r} did not finish:\n{err or out}')
     return proc.returncode, out, err
