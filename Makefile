@@ -25,7 +25,7 @@ NUMPY1_TESTS := test/core test/description test/lint/test_docs.py test/bag/test_
 	test/bag/test_bag_check.py test/bag/test_bag_check_urdf.py test/bag/test_bag_stream.py \
 	test/bag/test_bag_fleet.py
 
-.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo sim bench bags lint mutate docs generate clean
+.PHONY: venv venv-numpy1 test test-numpy1 test-latest lock demo sim bench bags lint mutate docs generate figures clean
 
 venv: $(STAMP)
 
@@ -89,6 +89,10 @@ demo: $(STAMP)
 # config/invdyn.yaml and the manual's parameter tables, from the parameter declarations.
 generate: $(STAMP)
 	$(PY) -m invdyn_ros.cli.generate_docs
+
+# The manual's figures, from the bundled bags and generated ones (FIGURES_ARGS=--sim: make sim's).
+figures: $(STAMP)
+	$(PY) -m tools.figures $(FIGURES_ARGS)
 
 # The manual (doc/, Sphinx + MyST, the API reference by autodoc): any warning fails the build.
 docs: $(STAMP)

@@ -34,7 +34,7 @@ def main() -> int:
     shutil.copytree(logs / 'arm7_night09', broken)
     mcap = broken / 'arm7_night09.mcap'
     mcap.write_bytes(mcap.read_bytes()[:4000])  # cut short before the first joint state
-    (ROOT / 'docs').mkdir(exist_ok=True)
+    (ROOT / 'doc' / 'figures').mkdir(parents=True, exist_ok=True)
     return check_main([str(logs.relative_to(ROOT)), '--jobs', '2', '--trend',
                        str(Path('doc') / 'figures' / 'fleet_trend.png'), '--trend-identify'])
 
