@@ -8,9 +8,9 @@ the start model's residual, then from a first fit); the delay of the measured ef
 joint states, and the Coulomb velocity_scale of each joint, by 1-D searches (a grid, refined by
 golden section); then the regularised, physically consistent fit of
 :mod:`invdyn_ros.core.identification` with its γ chosen by 5-fold cross-validation on contiguous
-blocks, on the rows of each joint where it moves: near a velocity reversal the Coulomb term
-switches within milliseconds, which the acceleration fit smears over its window. Never imports
-rclpy.
+blocks (with ``skip_slow`` on the rows of each joint where it moves: near a velocity reversal
+the Coulomb term switches within milliseconds, which the acceleration fit smears over its
+window). Never imports rclpy.
 """
 from __future__ import annotations
 
@@ -222,12 +222,12 @@ def _moving_joints(fit: Samples, model, limits) -> Tuple[List[int], List[str]]:
 
 
 def _fitted_rows(parts: List[Samples], speeds: np.ndarray, half_window: float,
-                 skip_slow: bool) -> np.ndarray:
+                 skip_slow: bool, margin: float) -> np.ndarray:
     """
     Return (N, n): whether joint j's row at a sample enters the fit.
 
-    Every row does but those within MAX_EFFORT_DELAY of the ends of its bag (where a delayed
-    effort would be extrapolated), and, with ``skip_slow``, those where the joint is slower
+    Every row does but those within ``margin`` [s] of the ends of its bag (where a delayed
+    state would be extrapolated), and, with ``skip_slow``, those where the joint is slower
     than its moving speed at some sample within the acceleration fit's window
     (±``half_window``). When the motion answers the friction (a closed loop, a real drive),
     the Coulomb term switches within milliseconds at a reversal: the acceleration fit smears
@@ -242,8 +242,7 @@ def _fitted_rows(parts: List[Samples], speeds: np.ndarray, half_window: float,
         slow_before = np.vstack([np.zeros((1, fast.shape[1])),
                                  np.cumsum(~fast, axis=0)])
         keep = (slow_before[hi] - slow_before[lo]) == 0
-        inner = ((part.t >= part.t[0] + MAX_EFFORT_DELAY)
-                 & (part.t <= part.t[-1] - MAX_EFFORT_DELAY))
+        inner = (part.t >= part.t[0] + margin) & (part.t <= part.t[-1] - margin)
         out.append(keep & inner[:, None])
     return np.concatenate(out)
 
@@ -476,8 +475,8 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
                        + '\n'.join(warnings))
     A, known, before = design.rows(fit)
     lengths = [len(p) for p in fit_parts]
-    rows = _fitted_rows(fit_parts, _moving_speeds(model, limits), opts.accel_window,
-                        opts.skip_slow)
+    speeds = _moving_speeds(model, limits)
+    rows = _fitted_rows(fit_parts, speeds, opts.accel_window, opts.skip_slow, MAX_EFFORT_DELAY)
     sigma = _sigma(fit.effort - before, fit.effort)
     per_fold = _fold_normals(A, fit.effort - known, lengths, FOLDS)
     totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
@@ -496,6 +495,7 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
         val_parts = [p.delayed(delay) for p in val_parts]
         fit = Samples.stack(fit_parts)
         A, known, before = design.rows(fit)
+    rows = _fitted_rows(fit_parts, speeds, opts.accel_window, opts.skip_slow, abs(delay))
     effort = fit.effort
     b = effort - known
     if design.friction:
