@@ -80,7 +80,7 @@
     # State the torques are computed at: 'measured' (the joint state's q, v with the desired
     # accelerations) or 'desired' (q_d, v_d, a_d of the trajectory on desired_accelerations,
     # sampled at the joint state stamp; the measured state where the trajectory has no positions
-    # and velocities, and /diagnostics says so). ('measured' or 'desired')
+    # and velocities, and /diagnostics says so). (measured or desired)
     feedforward_state: 'measured'
 
     # Model joints outside `joints` that a joint_states message lacks take the latest value seen on

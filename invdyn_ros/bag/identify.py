@@ -20,7 +20,9 @@ from typing import List, Optional, Tuple
 
 from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
 from invdyn_ros.bag.identify_checks import excitation_report, structural_base
-from invdyn_ros.bag.identify_data import hold_out, read_samples, Samples, window
+from invdyn_ros.bag.identify_data import (
+    delayed_rows, hold_out, read_samples, Samples, window,
+)
 from invdyn_ros.bag.identify_design import Design
 from invdyn_ros.bag.urdf_info import joint_limits
 from invdyn_ros.core import identification as ident
@@ -248,16 +250,12 @@ def _fitted_rows(parts: List[Samples], speeds: np.ndarray, half_window: float,
 
 
 def _delayed_rows(parts: List[Samples], X: np.ndarray, delay: float) -> np.ndarray:
-    """Return X (..., N, k), rows along axis −2 per part, linearly interpolated at t − delay."""
+    """Return X (..., N, k) of the stacked ``parts``, each part's rows at t − delay."""
     out, offset = np.empty_like(X), 0
     for part in parts:
         n = len(part)
-        at = np.clip(part.t - delay, part.t[0], part.t[-1])
-        hi = np.clip(np.searchsorted(part.t, at, side='right'), 1, n - 1)
-        span = part.t[hi] - part.t[hi - 1]
-        w = np.where(span > 0, (at - part.t[hi - 1]) / np.where(span > 0, span, 1.0), 0.0)
-        lo_rows, hi_rows = X[..., offset + hi - 1, :], X[..., offset + hi, :]
-        out[..., offset:offset + n, :] = lo_rows + w[:, None] * (hi_rows - lo_rows)
+        out[..., offset:offset + n, :] = delayed_rows(part.t, X[..., offset:offset + n, :],
+                                                      delay)
         offset += n
     return out
 
@@ -315,6 +313,12 @@ def _fold_normals(A, b, lengths, folds) -> List[List[ident.Normal]]:
             parts = [ident.Normal.of(A[j, s], b[s, j]) for s in spans[f]]
             out[f][j] = sum(parts[1:], parts[0])
     return out
+
+
+def _totals(per_fold: List[List[ident.Normal]]) -> List[ident.Normal]:
+    """Return per joint the normal equations of every fold together."""
+    return [sum((fold[j] for fold in per_fold[1:]), per_fold[0][j])
+            for j in range(len(per_fold[0]))]
 
 
 def _weighted(per_joint: List[ident.Normal], sigma: np.ndarray) -> ident.Normal:
@@ -476,17 +480,19 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
     A, known, before = design.rows(fit)
     lengths = [len(p) for p in fit_parts]
     speeds = _moving_speeds(model, limits)
-    rows = _fitted_rows(fit_parts, speeds, opts.accel_window, opts.skip_slow, MAX_EFFORT_DELAY)
     sigma = _sigma(fit.effort - before, fit.effort)
-    per_fold = _fold_normals(A, fit.effort - known, lengths, FOLDS)
-    totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
-              for j in range(model.nq)]
+    effort = fit.effort
+    b = effort - known
+    per_fold = _fold_normals(A, b, lengths, FOLDS)
+    totals = _totals(per_fold)
     prob = _problem(design, _weighted(totals, sigma), terms)
     has_blocks = len(prob.blocks) > 0
     K = ident.quadratic_prior(prob, SEARCH_GAMMA)
     delay = opts.effort_delay
     if delay is None:
-        delay = _search_delay(fit_parts, A, known, rows, sigma,
+        search_rows = _fitted_rows(fit_parts, speeds, opts.accel_window, opts.skip_slow,
+                                   MAX_EFFORT_DELAY)
+        delay = _search_delay(fit_parts, A, known, search_rows, sigma,
                               ident.quadratic_prior(prob, DELAY_GAMMA), prob.x0)
         notes.append(f'the effort lags the joint states by {delay * 1e3:.3g} ms (estimated '
                      f'within ±{MAX_EFFORT_DELAY * 1e3:g} ms)')
@@ -495,23 +501,22 @@ def _identify(opts: IdentifyOptions) -> IdentifyResult:
         val_parts = [p.delayed(delay) for p in val_parts]
         fit = Samples.stack(fit_parts)
         A, known, before = design.rows(fit)
+        b = effort - known
+        per_fold = _fold_normals(A, b, lengths, FOLDS)   # the rows moved: their equations too
+        totals = _totals(per_fold)
     rows = _fitted_rows(fit_parts, speeds, opts.accel_window, opts.skip_slow, abs(delay))
-    effort = fit.effort
-    b = effort - known
     if design.friction:
         # On every row: the reversals are what shows the width of the Coulomb transition.
-        per_fold = _fold_normals(A, b, lengths, FOLDS)
-        totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
-                  for j in range(model.nq)]
         _search_scales(design, A, b, fit.v, sigma, totals, K, prob.x0)
     if opts.skip_slow:
         notes.append(f'{100 * (1.0 - float(np.mean(rows))):.0f} % of the joint rows left out '
                      f'of the fit (--skip-slow): within {opts.accel_window * 1e3:g} ms of the '
                      'joint slower than its moving speed, or at the ends of a bag')
-    A_fit, b_fit = A * rows.T[:, :, None], b * rows
-    per_fold = _fold_normals(A_fit, b_fit, lengths, FOLDS)
-    totals = [sum((per_fold[f][j] for f in range(1, FOLDS)), per_fold[0][j])
-              for j in range(model.nq)]
+    if design.friction or not rows.all():
+        # The scale search rewrote A's Coulomb columns, or rows are left out: equations anew.
+        A_fit, b_fit = (A, b) if rows.all() else (A * rows.T[:, :, None], b * rows)
+        per_fold = _fold_normals(A_fit, b_fit, lengths, FOLDS)
+        totals = _totals(per_fold)
     x_quad = ident.solve_quadratic(_weighted(totals, sigma), K, prob.x0)
     sigma = _sigma(b - (A @ x_quad).T, effort, rows)
     total = _weighted(totals, sigma)

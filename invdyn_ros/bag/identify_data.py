@@ -43,15 +43,11 @@ class Samples:
         """
         Return these samples with each effort paired with the state ``delay`` [s] before it.
 
-        The states (q, v, a) are interpolated linearly at t − delay, held at the ends; the
-        effort samples, their noise untouched, and the stamps stay.
+        The states (q, v, a) are interpolated linearly at t − delay (:func:`delayed_rows`);
+        the effort samples, their noise untouched, and the stamps stay.
         """
-        at = self.t - delay
-
-        def shift(x: np.ndarray) -> np.ndarray:
-            return np.column_stack([np.interp(at, self.t, x[:, j]) for j in range(x.shape[1])])
-
-        return Samples(self.bag, self.t, shift(self.q), shift(self.v), shift(self.a),
+        return Samples(self.bag, self.t, delayed_rows(self.t, self.q, delay),
+                       delayed_rows(self.t, self.v, delay), delayed_rows(self.t, self.a, delay),
                        self.effort)
 
     @staticmethod
@@ -60,6 +56,23 @@ class Samples:
         fields = ('t', 'q', 'v', 'a', 'effort')
         cat = [np.concatenate([getattr(p, f) for p in parts]) for f in fields]
         return Samples(', '.join(p.bag for p in parts), *cat)
+
+
+def delayed_rows(t: np.ndarray, X: np.ndarray, delay: float) -> np.ndarray:
+    """
+    Return X (..., N, k), rows along axis −2 at times ``t`` (N,) [s], interpolated at t − delay.
+
+    Linear between the neighbouring samples, held at the ends (nothing extrapolated); of
+    repeated stamps the later sample is taken.
+    """
+    n = t.shape[0]
+    at = np.clip(t - delay, t[0], t[-1])
+    hi = np.clip(np.searchsorted(t, at, side='right'), 1, n - 1)
+    span = t[hi] - t[hi - 1]
+    w = np.where(span > 0, (at - t[hi - 1]) / np.where(span > 0, span, 1.0), 0.0)
+    lo_rows, hi_rows = X[..., hi - 1, :], X[..., hi, :]
+    out: np.ndarray = lo_rows + w[:, None] * (hi_rows - lo_rows)
+    return out
 
 
 def read_samples(path: str, joint_names: Sequence[str], topic: str = '/joint_states',

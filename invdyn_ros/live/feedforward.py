@@ -112,7 +112,7 @@ PARAMETERS_FILE = 'model_parameters_file'
 """The parameter, and the start of the reasons, when the parameters file is the culprit."""
 
 
-class Refusal(str):
+class LoadRefusal(str):
     """
     Why a configuration is not built: the text, and ``parameter``, the one at fault.
 
@@ -122,7 +122,7 @@ class Refusal(str):
 
     parameter: str
 
-    def __new__(cls, parameter: str, text: str) -> 'Refusal':
+    def __new__(cls, parameter: str, text: str) -> 'LoadRefusal':
         """Return ``text`` as the refusal of ``parameter``."""
         out = super().__new__(cls, text)
         out.parameter = parameter
@@ -168,7 +168,7 @@ def update_problem(policy: str, running: RobotModel, new: RobotModel) -> str:
     return f"description_updates is 'same_joints': {diff}"
 
 
-def read_parameters_file(settings: Settings) -> Union[ModelParameters, Refusal]:
+def read_parameters_file(settings: Settings) -> Union[ModelParameters, LoadRefusal]:
     """
     Read ``settings.model_parameters_file`` on a thread of its own; answer it or the refusal.
 
@@ -179,26 +179,26 @@ def read_parameters_file(settings: Settings) -> Union[ModelParameters, Refusal]:
     from invdyn_ros.description.parameters import ModelParameters
     path = settings.model_parameters_file
     if not _reading.acquire(blocking=False):
-        return Refusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: refused: an earlier '
-                       'read has not returned yet')
-    answer: List[Union[ModelParameters, Refusal]] = []
+        return LoadRefusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: refused: an '
+                           'earlier read has not returned yet')
+    answer: List[Union[ModelParameters, LoadRefusal]] = []
 
     def read() -> None:
         try:
             answer.append(ModelParameters.from_yaml(path, settings.model_parameters_dirs))
         except ValueError as err:   # ParametersError names the path and the rule broken
-            answer.append(Refusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {err}'))
+            answer.append(LoadRefusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {err}'))
         except Exception as err:  # noqa: B902 - e.g. RecursionError on nesting; quote nothing
-            answer.append(Refusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: '
-                                  f'{type(err).__name__} while reading it'))
+            answer.append(LoadRefusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: '
+                                      f'{type(err).__name__} while reading it'))
         finally:
             _reading.release()
     worker = threading.Thread(target=read, name='invdyn_file_read', daemon=True)
     worker.start()
     worker.join(FILE_READ_TIMEOUT)
     if not answer:
-        return Refusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: refused: not read '
-                       f'within {FILE_READ_TIMEOUT:g} s')
+        return LoadRefusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {path}: refused: not read '
+                           f'within {FILE_READ_TIMEOUT:g} s')
     return answer[0]
 
 
@@ -232,7 +232,7 @@ def _file_model(settings: Settings, base_model: RobotModel, known: Optional[Mode
 
 def load(settings: Settings, base_model: Optional[RobotModel] = None,
          build: Optional[Build] = None,
-         file_parameters: Optional[ModelParameters] = None) -> Union[Config, Refusal]:
+         file_parameters: Optional[ModelParameters] = None) -> Union[Config, LoadRefusal]:
     """
     Build the configuration for ``settings``; answer it or the reason it cannot be built.
 
@@ -241,7 +241,7 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
     file or the timeouts changed; ``build`` parses it (RobotModel.from_urdf_string by default;
     the node builds in a child process). ``file_parameters``, when its source is the
     ``model_parameters_file`` path, is used instead of reading the file again. A refusal names
-    the parameter at fault (:class:`Refusal`).
+    the parameter at fault (:class:`LoadRefusal`).
     """
     from invdyn_ros.core.model import RobotModel
     try:
@@ -251,14 +251,14 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
         try:
             tuned, file_parameters = _file_model(settings, base_model, file_parameters)
         except ValueError as err:  # ParametersError, InertiaError: they name file and field
-            return Refusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {err}')
+            return LoadRefusal(PARAMETERS_FILE, f'{PARAMETERS_FILE}: {err}')
         model = tuned if settings.payload is None else tuned.with_payload(*settings.payload)
         names = base_model.joint_names
         joints = settings.joints or names
         unknown = [j for j in joints if j not in names]
         if unknown:
-            return Refusal('joints', f'joints {listed(unknown)}: not joints of the model '
-                           f"'{base_model.robot_name}' (it has {', '.join(names)})")
+            return LoadRefusal('joints', f'joints {listed(unknown)}: not joints of the model '
+                               f"'{base_model.robot_name}' (it has {', '.join(names)})")
         n = len(names)
         command = None
         if settings.effort_command_topic:
@@ -281,10 +281,10 @@ def load(settings: Settings, base_model: Optional[RobotModel] = None,
         if model.tip_link is not None:
             model.wrench_to_tip(cfg.q, np.zeros(6), base_model.base_link)
     except ValueError as err:  # URDFError, InertiaError, StateError all name the culprit
-        return Refusal('robot_description', str(err))
+        return LoadRefusal('robot_description', str(err))
     except Exception as err:  # noqa: B902 - a loader bug must not take the running node down
-        return Refusal('robot_description', f'{type(err).__name__} while building the model: '
-                       f'{err}')
+        return LoadRefusal('robot_description', f'{type(err).__name__} while building the '
+                           f'model: {err}')
     return cfg
 
 

@@ -103,9 +103,23 @@ class Spec(NamedTuple):
     """One of 'string', 'double', 'double_array', 'string_array', 'bool'."""
     description: str
     fp_range: Optional[Tuple[float, float]] = None
+    """[lo, hi] of a double: the descriptor's range and the bound validation checks."""
     constraints: str = ''
     example: Any = None
     """A robot-specific value the generated parameter file shows, commented out."""
+    choices: Tuple[str, ...] = ()
+    """The values a string may take: in the descriptor and the docs, and checked."""
+
+    def rules(self) -> str:
+        """Return the constraints as text: the choices (``a or b``), else ``constraints``."""
+        return ' or '.join(self.choices) if self.choices else self.constraints
+
+    def meaning(self, read_only: bool) -> str:
+        """Return the description with its rules and range, as the docs and the files show it."""
+        text = self.description + (f' ({self.rules()})' if self.rules() else '')
+        if self.fp_range is not None:
+            text += f' Range [{self.fp_range[0]:g}, {self.fp_range[1]:g}].'
+        return text + (' Read-only.' if read_only else '')
 
 
 _TIMEOUT = (0.0, MAX_TIMEOUT)
@@ -133,7 +147,7 @@ PARAMETERS: Dict[str, Spec] = {
         '(robot_description/not_allowed), logged as an error and shown in /diagnostics, and a '
         'refused set fails with the reason; every model installed is logged with its source '
         "and the description's sha256.",
-        constraints=' or '.join(DESCRIPTION_UPDATES)),
+        choices=DESCRIPTION_UPDATES),
     'effort_limits': Spec(
         'warn', 'string',
         "Published torques against each joint's URDF <limit effort> (none or 0: no limit): "
@@ -141,7 +155,7 @@ PARAMETERS: Dict[str, Spec] = {
         '(WARN) and logged at most once a second; clamp: also saturated at the limit (the '
         'effort command too; the observer works on the measured effort, untouched). The counts '
         'start over with each model installed.',
-        constraints=' or '.join(EFFORT_LIMIT_MODES)),
+        choices=EFFORT_LIMIT_MODES),
     'strict_inertia': Spec(
         True, 'bool',
         'true: a URDF inertia that is not positive semi-definite beyond rounding is refused. '
@@ -195,7 +209,7 @@ PARAMETERS: Dict[str, Spec] = {
         "desired accelerations) or 'desired' (q_d, v_d, a_d of the trajectory on "
         'desired_accelerations, sampled at the joint state stamp; the measured state where the '
         'trajectory has no positions and velocities, and /diagnostics says so).',
-        constraints="'measured' or 'desired'"),
+        choices=FEEDFORWARD_STATES),
     'joint_state_hold': Spec(
         0.5, 'double',
         'Model joints outside `joints` that a joint_states message lacks take the latest value '
@@ -231,7 +245,7 @@ PARAMETERS: Dict[str, Spec] = {
         'The rclpy executor that runs the node: events (rclpy.experimental.EventsExecutor, '
         'about a third of the CPU per message), single_threaded, or auto: events where this '
         'rclpy has it. $INVDYN_EXECUTOR, when set, replaces the default (developer-only).',
-        constraints=' or '.join(EXECUTORS)),
+        choices=EXECUTORS),
     'hot_path': Spec(
         'native', 'string',
         'Where joint states are answered: native, the compiled callback rcl calls on the DDS '
@@ -239,7 +253,7 @@ PARAMETERS: Dict[str, Spec] = {
         'doc/how_it_runs.md); python, the rclpy subscription and the Python torque path (for '
         'comparison and debugging). $INVDYN_HOT_PATH, when set, replaces the default '
         '(developer-only).',
-        constraints=' or '.join(HOT_PATHS)),
+        choices=HOT_PATHS),
     'managed': Spec(
         False, 'bool',
         'true: run invdyn_node as a managed (lifecycle) node: no subscriptions until configured '
@@ -268,7 +282,7 @@ PARAMETERS: Dict[str, Spec] = {
         'Velocity the friction is evaluated at: measured (the joint state) or desired (the '
         'sampled trajectory, while a multi-point one with positions and velocities is active '
         'and not stale; otherwise the measured one). Independent of feedforward_state.',
-        constraints=' or '.join(FRICTION_VELOCITIES)),
+        choices=FRICTION_VELOCITIES),
     'feedforward_terms': Spec(
         list(TERMS), 'string_array',
         'What the published torque sums: inertial (M a, armature included), coriolis, gravity, '
@@ -293,13 +307,7 @@ def markdown_table(table: Mapping[str, Spec], runtime: AbstractSet[str]) -> str:
     rows = ['| parameter | type | default | meaning |', '|---|---|---|---|']
     for name, spec in table.items():
         default = 'unset' if spec.default is None else _yaml_value(spec.default)
-        meaning = spec.description
-        if spec.constraints:
-            meaning += f' ({spec.constraints})'
-        if spec.fp_range is not None:
-            meaning += f' Range [{spec.fp_range[0]:g}, {spec.fp_range[1]:g}].'
-        if name not in runtime:
-            meaning += ' Read-only.'
+        meaning = spec.meaning(read_only=name not in runtime)
         rows.append(f'| `{name}` | {spec.kind} | `{default}` | {meaning.replace("|", "/")} |')
     return '\n'.join(rows)
 
@@ -316,33 +324,26 @@ def parameter_file(table: Mapping[str, Spec], runtime: AbstractSet[str], node: s
     """
     lines = [f'# {h}'.rstrip() for h in header]
     lines += [f'/**/{node}:', '  ros__parameters:']
-    done = set()
+    groups: Dict[str, List[str]] = {}   # in the order of each group's first parameter
     for name in table:
-        group = name.split('.')[0] if '.' in name else None
-        if name in done:
-            continue
-        members = [n for n in table if group is not None and n.startswith(group + '.')]
+        groups.setdefault(name.split('.')[0], []).append(name)
+    for group, names in groups.items():
         lines.append('')
-        if group is None:
-            lines += _parameter_lines(name, name, table[name], runtime, commented, '    ', width)
+        if names == [group]:
+            lines += _parameter_lines(group, group, table[group], runtime, commented, '    ',
+                                      width)
             continue
         lines.append(f'    {group}:')
-        for member in members:
+        for member in names:
             lines += _parameter_lines(member, member.split('.', 1)[1], table[member], runtime,
                                       commented, '      ', width)
-            done.add(member)
     return '\n'.join(lines) + '\n'
 
 
 def _parameter_lines(name: str, key: str, spec: Spec, runtime: AbstractSet[str],
                      commented: AbstractSet[str], indent: str, width: int) -> List[str]:
-    text = spec.description
-    if spec.constraints:
-        text += f' ({spec.constraints})'
-    if spec.fp_range is not None:
-        text += f' Range [{spec.fp_range[0]:g}, {spec.fp_range[1]:g}].'
-    text += '' if name in runtime else ' Read-only.'
-    out = textwrap.wrap(text, width - len(indent) - 2, initial_indent='', break_on_hyphens=False)
+    out = textwrap.wrap(spec.meaning(read_only=name not in runtime), width - len(indent) - 2,
+                        break_on_hyphens=False)
     lines = [f'{indent}# {line}' for line in out]
     if spec.default is not None:
         value = f'{key}: {_yaml_value(spec.default)}'
@@ -392,13 +393,15 @@ def _floats(value: Any, n: int, name: str) -> Tuple[float, ...]:
     return out
 
 
-def _timeout(value: Any, name: str) -> float:
+def _timeout(values: Mapping[str, Any], name: str) -> float:
+    lo, hi = cast(Tuple[float, float], PARAMETERS[name].fp_range)
+    value = values[name]
     try:
         out = float(value)
     except (TypeError, ValueError):
         raise SettingsError(name, f'{name} must be a number of seconds, got {value!r}') from None
-    if not 0.0 <= out <= MAX_TIMEOUT:
-        raise SettingsError(name, f'{name} must be in [0, {MAX_TIMEOUT:g}] s, got {out:g}')
+    if not lo <= out <= hi:
+        raise SettingsError(name, f'{name} must be in [{lo:g}, {hi:g}] s, got {out:g}')
     return out
 
 
@@ -409,7 +412,8 @@ def _flag(values: Mapping[str, Any], name: str) -> bool:
     return value
 
 
-def _choice(values: Mapping[str, Any], name: str, allowed: Tuple[str, ...]) -> str:
+def _choice(values: Mapping[str, Any], name: str) -> str:
+    allowed = PARAMETERS[name].choices
     value = values[name]
     if value not in allowed:
         hint = ''
@@ -511,22 +515,22 @@ def validate(values: Mapping[str, Any]) -> Settings:
         robot_description=text, base_link=values['base_link'] or None, tip_link=tip,
         gravity=cast(Tuple[float, float, float], _floats(values['gravity'], 3, 'gravity')),
         joints=joints, effort_command_topic=_topic(values, 'effort_command_topic'),
-        acceleration_timeout=_timeout(values['acceleration_timeout'], 'acceleration_timeout'),
-        wrench_timeout=_timeout(values['wrench_timeout'], 'wrench_timeout'),
+        acceleration_timeout=_timeout(values, 'acceleration_timeout'),
+        wrench_timeout=_timeout(values, 'wrench_timeout'),
         payload=_payload(values, tip), strict_inertia=_flag(values, 'strict_inertia'),
-        feedforward_state=_choice(values, 'feedforward_state', FEEDFORWARD_STATES),
-        joint_state_hold=_timeout(values['joint_state_hold'], 'joint_state_hold'),
+        feedforward_state=_choice(values, 'feedforward_state'),
+        joint_state_hold=_timeout(values, 'joint_state_hold'),
         gravity_topic=_topic(values, 'gravity_topic'),
-        gravity_timeout=_timeout(values['gravity_timeout'], 'gravity_timeout'),
+        gravity_timeout=_timeout(values, 'gravity_timeout'),
         observer_enabled=_flag(values, 'observer.enabled'),
         observer_gain=_observer_values(values['observer.gain'], 'observer.gain', True),
         observer_threshold=_observer_values(values['observer.collision_threshold'],
                                             'observer.collision_threshold', False),
         managed=_flag(values, 'managed'), model_parameters_file=path,
         model_parameters_dirs=dirs,
-        description_updates=_choice(values, 'description_updates', DESCRIPTION_UPDATES),
-        effort_limits=_choice(values, 'effort_limits', EFFORT_LIMIT_MODES),
+        description_updates=_choice(values, 'description_updates'),
+        effort_limits=_choice(values, 'effort_limits'),
         use_urdf_dynamics=_flag(values, 'use_urdf_dynamics'),
-        friction_velocity=_choice(values, 'friction_velocity', FRICTION_VELOCITIES),
-        feedforward_terms=tuple(terms), executor=_choice(values, 'executor', EXECUTORS),
-        hot_path=_choice(values, 'hot_path', HOT_PATHS))
+        friction_velocity=_choice(values, 'friction_velocity'),
+        feedforward_terms=tuple(terms), executor=_choice(values, 'executor'),
+        hot_path=_choice(values, 'hot_path'))

@@ -23,13 +23,15 @@ from concurrent.futures import ThreadPoolExecutor
 import threading
 from typing import Any, Callable, List, Optional
 
+from invdyn_ros.live.settings import EXECUTORS
 import rclpy
 from rclpy.executors import (
     ConditionReachedException, ExternalShutdownException, ShutdownException,
     SingleThreadedExecutor, TimeoutException,
 )
 
-KINDS = ('events', 'single_threaded')
+KINDS = tuple(k for k in EXECUTORS if k != 'auto')
+"""The executors there are (the executor parameter's values but auto)."""
 SPIN_TIMEOUT = 0.5
 """Seconds one EventsExecutor spin call runs: how soon the hot loop sees a stop request."""
 

@@ -37,7 +37,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.type_support import check_is_valid_msg_type
 from sensor_msgs.msg import JointState
 
-KINDS = ('native', 'python')
 RING = 1024
 """Taken messages Python may fall behind by before the rest wait in rcl's queue."""
 REORDER_WINDOW = 64
@@ -46,18 +45,6 @@ SLOT_CAPACITY = 512
 """Initial bytes of a ring slot; rmw grows it for a longer message."""
 _NS = 1_000_000_000
 _STAMP = struct.Struct('<iI')
-
-
-def choose(kind: str) -> str:
-    """
-    Return the hot path ``kind`` (the hot_path parameter) once it is one of KINDS.
-
-    ValueError if it, or $INVDYN_NATIVE_BUILD (:mod:`native_build`), has a bad value.
-    """
-    if kind not in KINDS:
-        raise ValueError(f'hot_path={kind!r}: expected {" or ".join(KINDS)}')
-    native_build.choose()
-    return kind
 
 
 def _address(array: np.ndarray) -> int:
@@ -437,4 +424,4 @@ def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Loc
     return None
 
 
-__all__: List[str] = ['Input', 'KINDS', 'NativeJointStates', 'choose', 'create']
+__all__: List[str] = ['Input', 'NativeJointStates', 'create']

@@ -30,7 +30,7 @@ from invdyn_ros.live.feedforward import Config
 from invdyn_ros.live.observer_path import ObserverPath
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import executor as executors
-from invdyn_ros.node import lean, native_path, params
+from invdyn_ros.node import lean, native_build, native_path, params
 from invdyn_ros.node.diagnostics import Activity, inputs_status, observer_status
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -131,9 +131,10 @@ class InverseDynamicsNode(Node):
         self._refusals: Dict[bytes, Tuple[str, str, str]] = {}
         """Recently refused descriptions by sha256: a flood of one is not built again."""
         try:
-            self.hot_path = native_path.choose(settings.hot_path)
+            native_build.choose()   # a bad $INVDYN_NATIVE_BUILD stops the start, named
         except ValueError as err:
             raise StartupError(str(err)) from None
+        self.hot_path = settings.hot_path
         self.activity = Activity(WARN_PERIOD)
         self.path = TorquePath(self.activity, self._reject, self._publish)
         # The torque path's callbacks run one at a time: the compiled path's hot thread and the
@@ -564,8 +565,9 @@ def _culprit(reason: str) -> str:
     The parameters file's own refusals count under it; every other (the URDF, the joints, an
     observer gain that does not fit the model) under the description that was being loaded.
     """
-    if isinstance(reason, feedforward.Refusal) and reason.parameter == feedforward.PARAMETERS_FILE:
-        return feedforward.PARAMETERS_FILE
+    file = feedforward.PARAMETERS_FILE
+    if isinstance(reason, feedforward.LoadRefusal) and reason.parameter == file:
+        return file
     return 'robot_description'
 
 

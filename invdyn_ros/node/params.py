@@ -27,7 +27,7 @@ def descriptor(name: str, spec: Spec,
                runtime: AbstractSet[str] = RUNTIME) -> ParameterDescriptor:
     """Return the descriptor of parameter ``name``: type, meaning, range, read-only flag."""
     desc = ParameterDescriptor(description=spec.description, type=_TYPES[spec.kind],
-                               additional_constraints=spec.constraints,
+                               additional_constraints=spec.rules(),
                                read_only=name not in runtime)
     if spec.fp_range is not None:
         desc.floating_point_range = [FloatingPointRange(

@@ -231,10 +231,15 @@ def true_robot(workdir: Path, robot: str) -> Dict[str, Any]:
             'payload.com': list(com), 'payload.inertia': list(inertia)}
 
 
-def _run(cmd: List[str], what: str, workdir: Path) -> None:
+def _run(cmd: List[str], what: str, workdir: Path, stdout: Optional[Path] = None) -> None:
+    """Run ``cmd``; its output (or only its stderr, with ``stdout`` set) goes to a log."""
     log = workdir / f'{what}.log'
     with log.open('w', encoding='utf-8') as out:
-        done = subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT, timeout=900)
+        if stdout is None:
+            done = subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT, timeout=900)
+        else:
+            with stdout.open('w', encoding='utf-8') as answer:
+                done = subprocess.run(cmd, stdout=answer, stderr=out, timeout=900)
     if done.returncode != 0:
         raise RuntimeError(f'{what} failed (exit {done.returncode}); see {log}')
 
@@ -291,21 +296,15 @@ def experiment(urdf_path: Path, workdir: Path, domain_id: int,
     _run(console('invdyn_identify') + [
         '--urdf', str(urdf_path), '--identify', 'friction,armature,payload', '--tip-link',
         TRUE_ROBOT_PAYLOAD[0], '--start', '2.0', '--effort-delay', 'auto', '--skip-slow',
-        '-o', str(identified),
-        str(workdir / 'excitation_bag')], 'identify', workdir)
+        '-o', str(identified), '--json',
+        str(workdir / 'excitation_bag')], 'identify', workdir, stdout=workdir / 'identify.json')
     trial = Trial('real: pd+full (identified)', 'full', node_parameters_file=str(identified),
                   sim=real)
     rows[trial.name] = run_trial(_named(trial), urdf, check, workdir, domain_id)
     return {'trials': rows, 'parameters': compare_parameters(identified),
-            'identified': str(identified), 'effort_delay': _effort_delay(workdir / 'identify.log')}
-
-
-def _effort_delay(log: Path) -> float:
-    """Return the effort delay [s] invdyn_identify's report in ``log`` states."""
-    text = log.read_text(encoding='utf-8')
-    marker = 'the effort lags the joint states by '
-    start = text.index(marker) + len(marker)
-    return float(text[start:text.index(' ms', start)]) * 1e-3
+            'identified': str(identified),
+            'effort_delay': json.loads((workdir / 'identify.json').read_text(
+                encoding='utf-8'))['effort_delay']}
 
 
 def _named(trial: Trial) -> Trial:

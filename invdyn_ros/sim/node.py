@@ -42,6 +42,7 @@ from invdyn_ros.description.parameters import from_urdf, ModelParameters
 from invdyn_ros.errors import InvdynError, SimulationError
 from invdyn_ros.live import cdr
 from invdyn_ros.live.trajectory import NS
+from invdyn_ros.node import executor as executors
 from invdyn_ros.node import params
 from invdyn_ros.sim.control import (
     gains_problem, pd_held_torque, per_joint, percentiles, Tracker, TrackingError)
@@ -415,10 +416,9 @@ def _executor():
     drives it, by spin_until_future_complete with a timeout: its spin() busy-loops in rclpy
     7.1.6.
     """
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
+    if not executors.events_available():
         return SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
     return EventsExecutor()
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, Mapping, Optional, Tuple
 
 from invdyn_ros.errors import SimulationError
 from invdyn_ros.live.settings import Spec, topic_name_problem
@@ -43,7 +43,7 @@ PARAMETERS: Dict[str, Spec] = {
         'lock_step_timeout): the feed-forward stamped with it when feedforward_topic is set, '
         'else a command received after it. A run is then the same on any machine. In either '
         'clock the first state is held until answered.',
-        constraints=' or '.join(CLOCKS)),
+        choices=CLOCKS),
     'lock_step_timeout': Spec(
         1.0, 'double',
         'lock_step: how long a step waits for its answer [s] before it steps without it '
@@ -64,7 +64,7 @@ PARAMETERS: Dict[str, Spec] = {
         'none', 'string',
         'none: the applied torque is the effort command plus the feed-forward; pd: a joint PD '
         'controller tracking the trajectory on trajectory_topic is added to them.',
-        constraints=' or '.join(CONTROLLERS)),
+        choices=CONTROLLERS),
     'pd.kp': Spec(
         [100.0], 'double_array',
         'Proportional gains [N m/rad | N/m]: one for every joint or one per joint. kp (q_d - '
@@ -184,7 +184,8 @@ def _finite(values: Any, name: str, count: Optional[int] = None,
     return out
 
 
-def _choice(values: Mapping[str, Any], name: str, allowed: Sequence[str]) -> str:
+def _choice(values: Mapping[str, Any], name: str) -> str:
+    allowed = PARAMETERS[name].choices
     value = values[name]
     if value not in allowed:
         raise SimulationError(f'{name} must be {" or ".join(allowed)}, got {value!r}')
@@ -228,11 +229,11 @@ def validate(values: Mapping[str, Any]) -> SimSettings:
                    _finite(merged['payload.inertia'], 'payload.inertia', 6))
     return SimSettings(
         robot_description=str(merged['robot_description'] or ''), joints=joints,
-        rate=_range(merged, 'rate'), clock=_choice(merged, 'clock', CLOCKS),
+        rate=_range(merged, 'rate'), clock=_choice(merged, 'clock'),
         lock_step_timeout=_range(merged, 'lock_step_timeout'),
         start_time=_range(merged, 'start_time'), duration=_range(merged, 'duration'),
         publish_clock=bool(merged['publish_clock']),
-        controller=_choice(merged, 'controller', CONTROLLERS),
+        controller=_choice(merged, 'controller'),
         kp=_gains(merged, 'pd.kp'), kd=_gains(merged, 'pd.kd'),
         trajectory_topic=_topic(merged, 'trajectory_topic'),
         wait_for_trajectory=bool(merged['wait_for_trajectory']),
