@@ -21,7 +21,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / 'test' / 'support')]
 
 from bagfactory import excitation, make_bag, wrenches  # noqa: E402, I100
 from invdyn_ros import RobotModel  # noqa: E402
-from invdyn_ros.bag.check import check  # noqa: E402
+from invdyn_ros.bag.check.checker import check  # noqa: E402
 from invdyn_ros.cli.check import build_parser, options  # noqa: E402
 from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402

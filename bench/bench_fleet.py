@@ -36,7 +36,7 @@ PEAK = ('import sys\nprint([ln for ln in open("/proc/self/status") if ln.startsw
 RSS = ('import sys\nfrom invdyn_ros.cli.check import main\nrc = main(sys.argv[1:])\n' + PEAK
        + 'sys.exit(rc)\n')
 FLOOR = ('import sys\nfrom pathlib import Path\nimport numpy as np\n'
-         'import invdyn_ros.bag.check, invdyn_ros.bag.report, invdyn_ros.bag.fleet\n'
+         'import invdyn_ros.bag.check, invdyn_ros.bag.fleet\n'
          'from invdyn_ros import RobotModel\n'
          'm = RobotModel.from_urdf_string(Path(sys.argv[1]).read_text())\n'
          'm.inverse_dynamics(np.zeros((2, 7)), np.zeros((2, 7)), np.zeros((2, 7)))\n' + PEAK)

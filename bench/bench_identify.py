@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'test' / 'support'))   # the synthetic bags' generator
 
 from ident_bags import make_identification_bag, true_robot  # noqa: E402, I100
-from invdyn_ros.bag.identify import (  # noqa: E402
+from invdyn_ros.bag.identify.fit import (  # noqa: E402
     DEFAULT_TERMS, identify, IdentifyOptions,
 )
 from invdyn_ros.core.kernels import quiet_idle_threads  # noqa: E402

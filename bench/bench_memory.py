@@ -77,10 +77,10 @@ def status(pid: int) -> Dict[str, int]:
 
 def run_once(params: Path, settle: float, env: Dict[str, str]) -> dict:
     """Start one node, feed it until it answers, settle, and read its memory."""
+    from invdyn_ros.bag.bagio.msgs import joint_state_cdr
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    from invdyn_ros.bag.msgs import joint_state_cdr
     ns = f'/mem{os.getpid()}_{time.monotonic_ns() % 100000}'
     node = rclpy.create_node('bench_memory')
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

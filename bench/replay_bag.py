@@ -16,8 +16,8 @@ import sys
 import time
 from typing import List, Tuple
 
-from invdyn_ros.bag.bagio import BagReader, BagWriter
-from invdyn_ros.bag.msgs import JOINT_STATE, joint_state_cdr
+from invdyn_ros.bag.bagio.bags import BagReader, BagWriter
+from invdyn_ros.bag.bagio.msgs import JOINT_STATE, joint_state_cdr
 import numpy as np
 from realdata import realdata, ROOT
 import yaml

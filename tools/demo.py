@@ -22,6 +22,7 @@ import sys
 import time
 
 from invdyn_ros.live.procs import console, stop
+from probe import first_joint_state, Probe
 
 ROOT = Path(__file__).resolve().parents[1]
 BAG = ROOT / 'bags' / 'arm7_excitation'
@@ -38,64 +39,6 @@ MAX_MISPAIRED = 0.001
 def say(text: str) -> None:
     """Print a demo step."""
     print(f'[demo] {text}', flush=True)
-
-
-class Probe:
-    """An rclpy node of its own context that watches the graph and pokes invdyn_node."""
-
-    def __init__(self) -> None:
-        """Start the probe node (on the environment's domain)."""
-        import rclpy
-        self._rclpy = rclpy
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('invdyn_probe', context=self.context)
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def __enter__(self) -> 'Probe':
-        """Return self."""
-        return self
-
-    def __exit__(self, *exc) -> None:
-        """Shut the probe down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self._rclpy.shutdown(context=self.context)
-
-    def wait_for_answer(self, joint_state: bytes, timeout: float) -> bool:
-        """Send `joint_state` (CDR) until /feedforward_torques answers; True if it did."""
-        from sensor_msgs.msg import JointState
-        answers = []
-        sub = self.node.create_subscription(JointState, '/feedforward_torques', answers.append,
-                                            10)
-        pub = self.node.create_publisher(JointState, '/joint_states', 10)
-        deadline = time.monotonic() + timeout
-        try:
-            while not answers and time.monotonic() < deadline:
-                pub.publish(joint_state)
-                self.executor.spin_once(timeout_sec=0.1)
-            return bool(answers)
-        finally:
-            self.node.destroy_subscription(sub)
-            self.node.destroy_publisher(pub)
-
-    def wait_for_subscribers(self, counts: dict, timeout: float) -> bool:
-        """Wait until each topic has at least counts[topic] subscribers; True if so."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if all(self.node.count_subscribers(t) >= n for t, n in counts.items()):
-                return True
-            time.sleep(0.05)
-        return False
-
-
-def first_joint_state(bag: Path) -> bytes:
-    """Return the first /joint_states message of `bag` as CDR bytes."""
-    from invdyn_ros.bag.bagio import BagReader
-    with BagReader(bag) as reader:
-        raw = next(raw for _, _, raw in reader.messages(['/joint_states']))
-        return reader.cdr(raw, '/joint_states')
 
 
 def main() -> int:
@@ -152,9 +95,9 @@ def main() -> int:
 
 
 def _report(recording: Path, plot: Path, started: float) -> int:
+    from invdyn_ros.bag.check.comparison import compare, efforts
+    from invdyn_ros.bag.check.explain import judge
     from invdyn_ros.cli.check import main as check_main
-    from invdyn_ros.bag.compare import compare, efforts
-    from invdyn_ros.bag.explain import judge
     import numpy as np
 
     # Paths as the user would type them from the clone (make demo runs there).
@@ -178,21 +121,14 @@ def _report(recording: Path, plot: Path, started: float) -> int:
 
 def _passed(verdict) -> bool:
     """Say whether the live judge's verdict is a pass; print why not."""
-    failures = []
-    if verdict.answered < verdict.states:
-        failures.append(f'{verdict.states - verdict.answered} joint states unanswered')
-    if verdict.wrong.size:
-        failures.append(f'{verdict.wrong.size} answered wrong')
-    if verdict.mispaired.size > MAX_MISPAIRED * verdict.states:
-        failures.append(f'{verdict.mispaired.size} mispaired, more than '
-                        f'{MAX_MISPAIRED:.1%} of {verdict.states}')
+    failures = verdict.failures(MAX_MISPAIRED)
     for failure in failures:
         say(f'FAILED: {failure}')
     return not failures
 
 
 def _only(series, stamps):
-    from invdyn_ros.bag.compare import EffortSeries
+    from invdyn_ros.bag.check.comparison import EffortSeries
     import numpy as np
     keep = np.isin(series.stamp_ns, stamps)
     return EffortSeries(series.stamp_ns[keep], series.joint_names, series.effort[keep])

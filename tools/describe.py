@@ -7,8 +7,8 @@ Run by tools/make_bags.py after recording, or alone: `python -m tools.make_bags 
 from pathlib import Path
 
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import BagReader
-from invdyn_ros.bag.explain import judge
+from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.check.explain import judge
 import numpy as np
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
@@ -42,7 +42,7 @@ invdyn_node pairs each joint state with the latest acceleration and tip wrench i
 When it falls behind (2 cores shared with the driver and the recorder), rclpy hands it a
 waiting joint state before a waiting acceleration, and two topics may arrive out of order, so
 some answers are computed with a neighbouring sample's acceleration or wrench.
-`invdyn_ros/bag/explain.py` sorts the recorded answers into right, mispaired (exactly the
+`invdyn_ros/bag/check/explain.py` sorts the recorded answers into right, mispaired (exactly the
 dynamics of the state with another sample's acceleration or wrench) and wrong; the counts are
 below, and no answer is wrong. `invdyn_check --reference-topic /feedforward_torques` therefore
 shows errors on the mispaired samples, while the offline check against `/reference_torques`

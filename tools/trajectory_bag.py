@@ -11,23 +11,19 @@ window's start; the joint states (at the polynomial, stamped on a jittered grid)
 /reference_torques (Pinocchio at q(t), v(t), a(t) of the stamp) as tools/driver.py does. The
 node runs with feedforward_state desired. An answer is right when it equals the reference of
 its own stamp (1e-9 relative); anything else would be an answer paired with another sample's
-input: :func:`stamp_verdict` counts them, and the bag's replay test wants none.
+input: test/support/trajectory_answers.py counts them, and the bag's replay test wants none.
 """
-from dataclasses import dataclass
-import math
 from pathlib import Path
 import subprocess
 import sys
 import time
 from typing import Optional, Tuple
 
-from invdyn_ros.bag.align import match_equal
-from invdyn_ros.bag.compare import efforts
 from invdyn_ros.live.procs import console, ros_env, stop
 import numpy as np
 from pin_oracle import PinOracle
+from trajectory_answers import NAME, NODE_ARGS, stamp_verdict
 
-NAME = 'arm7_trajectory'
 URDF = 'arm7.urdf'
 RATE = 500.0
 """Joint states per second [Hz]."""
@@ -37,7 +33,6 @@ KNOT = 0.02
 """Seconds between two trajectory points."""
 WINDOW_PERIOD = 0.25
 """Seconds between two trajectory messages (each replaces the one before)."""
-NODE_ARGS = ['--ros-args', '-p', 'feedforward_state:=desired']
 NS = 1_000_000_000
 TOPICS = ('/robot_description', '/joint_states', '/desired_accelerations',
           '/feedforward_torques', '/reference_torques')
@@ -80,7 +75,7 @@ def _trajectory(names, motion: Quintic, start: float, stamp0: int):
 
 def stream(driver, motion: Quintic, oracle: PinOracle, seed: int = 9) -> int:
     """Publish the windows, joint states and references for DURATION s; return the states."""
-    from invdyn_ros.bag.msgs import joint_state_cdr
+    from invdyn_ros.bag.bagio.msgs import joint_state_cdr
     period = 1.0 / RATE
     count = int(DURATION * RATE)
     jitter = 0.3 * period * (np.random.default_rng(seed).random(count) - 0.5)
@@ -131,37 +126,6 @@ def make_bag(out_dir: Path, domain_id: int) -> Path:
             stop(recorder, 'invdyn_record')
         stop(node, 'invdyn_node')
     return path
-
-
-@dataclass(frozen=True)
-class StampVerdict:
-    """Answers paired with the reference of their own stamp: right, or not (mispaired)."""
-
-    states: int
-    answered: int
-    right: int
-    mispaired: int
-    worst: float
-
-    def line(self) -> str:
-        """Return a one-line summary."""
-        return (f'{self.answered} of {self.states} joint states answered: {self.right} right, '
-                f'{self.mispaired} mispaired (not the reference of their own stamp; worst '
-                f'{self.worst:.3e})')
-
-
-def stamp_verdict(bag, answers_bag=None, tol: float = 1e-9) -> StampVerdict:
-    """Compare /feedforward_torques (of ``answers_bag`` or ``bag``) with /reference_torques."""
-    ref = efforts(bag, '/reference_torques')
-    ans = efforts(answers_bag or bag, '/feedforward_torques', ref.joint_names)
-    idx = match_equal(ans.stamp_ns, ref.stamp_ns)
-    rows = np.flatnonzero(idx >= 0)
-    diff = np.abs(ans.effort[idx[rows]] - ref.effort[rows])
-    scale = max(1.0, float(np.max(np.abs(ref.effort)))) if rows.size else 1.0
-    bad = np.max(diff, axis=1) > tol * scale if rows.size else np.zeros(0, bool)
-    return StampVerdict(states=int(ref.stamp_ns.size), answered=int(rows.size),
-                        right=int(np.sum(~bad)), mispaired=int(np.sum(bad)),
-                        worst=float(diff.max()) if rows.size else math.nan)
 
 
 README = """

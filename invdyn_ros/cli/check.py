@@ -16,12 +16,12 @@ from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
-from invdyn_ros.bag import observe
-from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
-from invdyn_ros.bag.check import CheckOptions
-from invdyn_ros.bag.desired import FEEDFORWARD_STATES
-from invdyn_ros.bag.observe import DEFAULT_GAIN
-from invdyn_ros.bag.stream import CHUNK
+from invdyn_ros.bag.check import observe
+from invdyn_ros.bag.check.accel import DEFAULT_HALF_WINDOW
+from invdyn_ros.bag.check.checker import CheckOptions
+from invdyn_ros.bag.check.desired import FEEDFORWARD_STATES
+from invdyn_ros.bag.check.observe import DEFAULT_GAIN
+from invdyn_ros.bag.check.stream import CHUNK
 from invdyn_ros.live.settings import DEFAULTS
 
 
@@ -144,6 +144,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     quiet_idle_threads()
     args = build_parser().parse_args(argv)
     from invdyn_ros.bag import fleet
+    from invdyn_ros.errors import BagError
     if args.ray is not None:
         try:
             import ray  # noqa: F401 - only whether it is there
@@ -163,22 +164,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'invdyn_check: --plot {args.plot}: {err}', file=sys.stderr)
             return 2
     work = fleet.tasks(bags, options(args, bags[0]), args.plot, single)
-    from invdyn_ros.bag import ranges
-    work, groups = ranges.split(work, args.range_seconds)
+    work, groups = fleet.split(work, args.range_seconds)
     try:
         if args.ray is not None:
             items = fleet.run_ray(work, args.ray)
         else:
             items = fleet.run_local(work, 1 if single and len(work) == 1 else args.jobs)
-    except fleet.BagError as err:
+    except BagError as err:
         print(f'invdyn_check: {err}', file=sys.stderr)
         return 2
-    items = ranges.merge(items, groups)
+    items = fleet.merge(items, groups)
     status = _single(items[0], args) if single else _many(items, args)
     if args.trend:
-        from invdyn_ros.bag import fleet_report
         try:
-            fleet_report.trend(items, args.trend)
+            fleet.trend(items, args.trend)
         except OSError as err:
             print(f'invdyn_check: --trend {args.trend}: {err}', file=sys.stderr)
             return 2
@@ -189,7 +188,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _usage_error(args) -> Optional[str]:
     """Return why the window or the parameters file cannot be used (None: they can)."""
-    from invdyn_ros.bag.check import load_parameters, validate_window
+    from invdyn_ros.bag.check.checker import load_parameters, validate_window
     from invdyn_ros.errors import BagError, ParametersError
     try:
         validate_window(options(args))
@@ -207,7 +206,7 @@ def _usage_error(args) -> Optional[str]:
 
 def _single(item: dict, args) -> int:
     """Report one bag on its own: its table or one JSON object; exit 2 if it failed."""
-    from invdyn_ros.bag import report
+    from invdyn_ros.bag.check import report
     if item['error']:
         print(f'invdyn_check: {item["error"]}', file=sys.stderr)
         return 2
@@ -227,8 +226,8 @@ def _single(item: dict, args) -> int:
 
 def _many(items: list, args) -> int:
     """Report many bags: the summary table or a JSON list; exit 2 if any failed or is damaged."""
-    from invdyn_ros.bag import fleet_report
-    print(json.dumps(items) if args.json else fleet_report.table(items))
+    from invdyn_ros.bag import fleet
+    print(json.dumps(items) if args.json else fleet.table(items))
     bad = [i for i in items if i['error'] or i.get('truncated')]
     for item in bad:
         print(f'invdyn_check: {item["error"] or "bag " + item["bag"] + " is damaged: "}'

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.excite import excite, ExciteOptions, write_bag, write_yaml
+from invdyn_ros.bag.identify.excitation import excite, ExciteOptions, write_bag, write_yaml
 from invdyn_ros.errors import InvdynError
 
 _DEFAULTS = ExciteOptions(urdf='', output='')

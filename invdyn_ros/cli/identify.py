@@ -6,8 +6,8 @@ import argparse
 import sys
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
-from invdyn_ros.bag.identify import DEFAULT_TERMS, identify, IdentifyOptions, TERMS
+from invdyn_ros.bag.check.accel import DEFAULT_HALF_WINDOW
+from invdyn_ros.bag.identify.fit import DEFAULT_TERMS, identify, IdentifyOptions, TERMS
 from invdyn_ros.errors import InvdynError
 
 
@@ -67,7 +67,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from invdyn_ros.core.kernels import quiet_idle_threads
     quiet_idle_threads()
     args = build_parser().parse_args(argv)
-    from invdyn_ros.bag import identify_report as report
+    from invdyn_ros.bag.identify import report
     opts = IdentifyOptions(
         bags=tuple(args.bags), urdf=args.urdf, output=args.output, base_link=args.base_link,
         tip_link=args.tip_link, start=args.start, end=args.end,

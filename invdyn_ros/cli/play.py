@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Optional, Sequence, Tuple
 
-from invdyn_ros.bag.play import DEFAULT_WAIT, play
+from invdyn_ros.bag.bagio.player import DEFAULT_WAIT, play
 
 
 def _minimum(text: str) -> Tuple[str, int]:
@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status (0 when done, 2 for a bad bag)."""
     args = build_parser().parse_args(argv)
-    from invdyn_ros.bag.ros import run_with_rclpy
+    from invdyn_ros.bag.bagio.ros import run_with_rclpy
     status, _ = run_with_rclpy('invdyn_play', lambda stop: play(args, stop))
     return status
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.record import record
+from invdyn_ros.bag.bagio.recorder import record
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Command line entry point; return the exit status (0 recorded, 2 bad arguments)."""
     args = build_parser().parse_args(argv)
-    from invdyn_ros.bag.ros import run_with_rclpy
+    from invdyn_ros.bag.bagio.ros import run_with_rclpy
     status, recorder = run_with_rclpy('invdyn_record', lambda stop: record(args, stop))
     if status:
         return status

@@ -8,7 +8,7 @@ import sys
 
 from bagfactory import nightly_bag, URDF_DIR
 from invdyn_ros import RobotModel
-from invdyn_ros.bag import fleet
+from invdyn_ros.bag.fleet import runs as fleet
 from invdyn_ros.cli.check import main
 import numpy as np
 import pytest
@@ -164,7 +164,7 @@ def test_per_bag_plots_outputs_and_trend(logs, tmp_path, capsys):
     assert (tmp_path / 'trend.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     rc, items, _ = run_json(capsys, tmp_path / 'out', '--reference-topic', '/computed_torques')
     assert rc == 0 and all(max(i['max_abs_error']) < 1e-12 for i in items)
-    from invdyn_ros.bag.fleet_report import trend
+    from invdyn_ros.bag.fleet.report import trend
     assert trend(items + [{'bag': 'x', 'start_time': None, 'error': 'bad'}],
                  str(tmp_path / 't2.png')) == 2
 

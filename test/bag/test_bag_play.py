@@ -10,7 +10,7 @@ import time
 
 from bagfactory import excitation, make_bag, URDF_DIR, wrenches
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import BagReader, ros2_typestore
+from invdyn_ros.bag.bagio.bags import BagReader, ros2_typestore
 from invdyn_ros.cli.check import main as check_main
 from invdyn_ros.live.procs import finish, ros_env
 from optional import NO_RCLPY

@@ -9,10 +9,10 @@ import json
 from pathlib import Path
 import signal
 
-from invdyn_ros.bag.align import match_equal
-from invdyn_ros.bag.bagio import BagReader
-from invdyn_ros.bag.compare import compare, efforts, EffortSeries
-from invdyn_ros.bag.explain import judge
+from invdyn_ros.bag.bagio.align import match_equal
+from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.check.comparison import compare, efforts, EffortSeries
+from invdyn_ros.bag.check.explain import judge
 from invdyn_ros.cli.check import main as check_main
 from live_replay import replay_through_node
 import numpy as np
@@ -85,7 +85,7 @@ def test_replay_into_live_node(bag, tmp_path):
     Regression: answers now equal those recorded in the bag wherever both are right.
     Correctness: right answers equal Pinocchio's /reference_torques. invdyn_node pairs inputs
     by arrival, so a few answers are mispaired (computed with a neighbouring sample's
-    acceleration or wrench, see invdyn_ros/bag/explain.py); none may be wrong.
+    acceleration or wrench, see invdyn_ros/bag/check/explain.py); none may be wrong.
     """
     pytest.importorskip('rclpy', reason=NO_RCLPY)  # the node, the player and the recorder
     with BagReader(bag) as reader:

@@ -1,8 +1,7 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
-"""`make demo` fails when its live judge finds a state unanswered, wrong, or too many mispaired."""
-from invdyn_ros.bag.explain import Verdict
+"""A live replay passes only when every state is answered, none wrong, few enough mispaired."""
+from invdyn_ros.bag.check import Verdict
 import numpy as np
-from tools.demo import _passed
 
 
 def verdict(answered=5000, mispaired=0, wrong=0) -> Verdict:
@@ -12,12 +11,10 @@ def verdict(answered=5000, mispaired=0, wrong=0) -> Verdict:
                    right_stamps=np.zeros(0, np.int64))
 
 
-def test_the_demo_passes_only_a_full_exact_replay(capsys):
-    assert _passed(verdict()) and _passed(verdict(mispaired=5))
-    assert capsys.readouterr().out == ''
-    assert not _passed(verdict(answered=4999))
-    assert '1 joint states unanswered' in capsys.readouterr().out
-    assert not _passed(verdict(mispaired=6))
-    assert '6 mispaired, more than 0.1% of 5000' in capsys.readouterr().out
-    assert not _passed(verdict(wrong=1))
-    assert '1 answered wrong' in capsys.readouterr().out
+def test_a_replay_passes_only_when_full_and_exact():
+    assert verdict().failures() == [] and verdict(mispaired=5).failures(0.001) == []
+    assert verdict(answered=4999).failures() == ['1 joint states unanswered']
+    assert verdict(mispaired=6).failures(0.001) == ['6 mispaired, more than 0.1% of 5000']
+    assert verdict(mispaired=1).failures() == ['1 mispaired, more than 0.0% of 5000']
+    assert verdict(wrong=1).failures(0.001) == ['1 answered wrong']
+    assert len(verdict(answered=4000, mispaired=10, wrong=2).failures()) == 3

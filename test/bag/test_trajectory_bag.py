@@ -9,11 +9,11 @@ state's stamp, so no answer may be another stamp's.
 from pathlib import Path
 import signal
 
-from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.bagio.bags import BagReader
 from live_replay import replay_through_node
 from optional import NO_RCLPY
 import pytest
-from tools.trajectory_bag import NAME, NODE_ARGS, stamp_verdict
+from trajectory_answers import NAME, NODE_ARGS, stamp_verdict
 
 BAG = Path(__file__).resolve().parents[2] / 'bags' / NAME
 

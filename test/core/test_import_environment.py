@@ -10,7 +10,7 @@ import json, os
 before = dict(os.environ)
 import invdyn_ros
 from invdyn_ros import ModelParameters, RobotModel
-import invdyn_ros.bag.check, invdyn_ros.core.kernels.batch, invdyn_ros.live.settings
+import invdyn_ros.bag.check.checker, invdyn_ros.core.kernels.batch, invdyn_ros.live.settings
 changed = sorted(k for k in set(before) | set(os.environ) if before.get(k) != os.environ.get(k))
 print(json.dumps(changed))
 """

@@ -28,9 +28,9 @@ SIDEWAYS = {('node', 'bag'), ('bag', 'node')}
 # so the core loads without them.
 ALLOWED_UPWARD = {('invdyn_ros.core.model', 'invdyn_ros.description.urdf'),
                   ('invdyn_ros.core.model', 'invdyn_ros.description.parameters')}
-RCLPY_ALLOWED = ('invdyn_ros.node', 'invdyn_ros.cli', 'invdyn_ros.bag.play',
-                 'invdyn_ros.bag.record', 'invdyn_ros.bag.ros', 'invdyn_ros.sim.node',
-                 'invdyn_ros.sim.loop')
+RCLPY_ALLOWED = ('invdyn_ros.node', 'invdyn_ros.cli', 'invdyn_ros.bag.bagio.player',
+                 'invdyn_ros.bag.bagio.recorder', 'invdyn_ros.bag.bagio.ros',
+                 'invdyn_ros.sim.node', 'invdyn_ros.sim.loop')
 HEAVY = ('rclpy', 'rosbags', 'mcap', 'matplotlib', 'mujoco')
 
 
@@ -122,20 +122,19 @@ def _cycles(graph: Dict[str, Set[str]]) -> list:
     return out
 
 
-def _without_packages(graph: Dict[str, Set[str]]) -> Dict[str, Set[str]]:
-    # `from invdyn_ros.bag import msgs` also names the package invdyn_ros.bag, whose __init__
-    # imports nothing: edges into a package's __init__ are not circles of modules.
-    packages = {m for m in graph
-                if (PACKAGE.parent / m.replace('.', '/') / '__init__.py').exists()}
-    return {m: deps - packages for m, deps in graph.items() if m not in packages}
+def _without_ancestors(graph: Dict[str, Set[str]]) -> Dict[str, Set[str]]:
+    # `from invdyn_ros.bag.bagio import msgs` inside invdyn_ros.bag.bagio names its own package,
+    # which Python has begun to import before any of its modules: not a circle. An edge into any
+    # other package's __init__ (which imports its modules) stays.
+    return {m: {d for d in deps if not m.startswith(d + '.')} for m, deps in graph.items()}
 
 
 def test_no_import_circles_in_the_package():
-    assert _cycles(_without_packages(GRAPH)) == []
+    assert _cycles(_without_ancestors(GRAPH)) == []
 
 
 def test_no_import_circles_in_the_tools():
-    tools = _without_packages(_graph(ROOT, 'tools'))
+    tools = _without_ancestors(_graph(ROOT, 'tools'))
     assert _cycles(tools) == []
 
 

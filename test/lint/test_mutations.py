@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """
-Every mutation of ``make mutate`` (tools/mutate.py) still applies to the current sources.
+Every mutation of ``make mutate`` (test/support/mutations.py) still applies to the current sources.
 
 A source edit that moves the text a mutation replaces would make it silently test nothing;
 this fails instead, naming the mutation. The mutated module must still compile, so that a kill
@@ -9,8 +9,8 @@ is a test noticing wrong numbers, not an import failing.
 from pathlib import Path
 import shutil
 
+from mutations import apply, MUTATIONS, ROOT
 import pytest
-from tools.mutate import apply, MUTATIONS, ROOT
 
 
 def test_mutations_are_distinct_and_cover_the_layers():

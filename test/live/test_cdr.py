@@ -3,7 +3,7 @@
 import re
 import struct
 
-from invdyn_ros.bag.bagio import ros2_typestore
+from invdyn_ros.bag.bagio.bags import ros2_typestore
 from invdyn_ros.live import cdr
 import numpy as np
 import pytest

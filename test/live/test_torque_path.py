@@ -9,7 +9,7 @@ from collections import Counter
 import struct
 
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import ros2_typestore
+from invdyn_ros.bag.bagio.bags import ros2_typestore
 from invdyn_ros.live import feedforward
 from invdyn_ros.live.settings import DEFAULTS, validate
 from invdyn_ros.live.torque_path import TorquePath

@@ -5,11 +5,9 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import ros2_typestore
+from invdyn_ros.bag.bagio.bags import ros2_typestore
 from invdyn_ros.live.torque_path import MAX_WRENCH
-from node_harness import (
-    ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, trajectory, wrench_msg,
-)
+from node_harness import ARM, BUILD_TIMEOUT, Harness, NAMES, overrides, Q, trajectory, wrench_msg
 import numpy as np
 from pin_oracle import urdf_text
 import pytest

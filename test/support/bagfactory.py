@@ -205,7 +205,7 @@ def fast_joint_state_bag(path: Path, model, traj: Trajectory, *, xml: str,
     change), so an hour at 1 kHz takes seconds instead of minutes. Efforts are the model's
     torques unless `tau` is given.
     """
-    from invdyn_ros.bag import fastcdr
+    from invdyn_ros.bag.bagio import fastcdr
     store = get_typestore(Stores.ROS2_JAZZY)
     types = store.types
     names = list(model.joint_names)

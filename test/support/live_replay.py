@@ -6,7 +6,7 @@ import sys
 from typing import Sequence, Tuple
 
 from invdyn_ros.live.procs import finish, ros_env
-from tools.demo import first_joint_state, Probe
+from probe import first_joint_state, Probe
 
 
 def _start(args: Sequence[str]) -> subprocess.Popen:

@@ -16,7 +16,7 @@ import sys
 import time
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.bagio.bags import BagReader
 from invdyn_ros.errors import BagError
 import yaml
 
@@ -71,9 +71,9 @@ def _overrides(path: Optional[str]) -> dict:
 
 def play(args, stop) -> int:
     """Play the bag of `args` until done (or `stop` is set); return the messages published."""
+    from invdyn_ros.bag.bagio.ros import message_class, qos_profile
     import rclpy
     from rclpy.duration import Duration
-    from invdyn_ros.bag.ros import message_class, qos_profile
 
     overrides = _overrides(args.qos_profile_overrides_path)
     with BagReader(args.bag) as reader:

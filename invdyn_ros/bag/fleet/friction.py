@@ -33,7 +33,7 @@ def friction_of(options, joint_names) -> tuple[Optional[dict], Optional[str], li
     if getattr(options, 'identify_friction', False):
         return _identified(options, joint_names)
     if options.model_params:
-        from invdyn_ros.bag.check import load_parameters
+        from invdyn_ros.bag.check.checker import load_parameters
         from invdyn_ros.description.parameters import JointParameters
         params = load_parameters(options.model_params)
         return ({name: _entry(params.joints.get(name, JointParameters()).friction)
@@ -42,7 +42,7 @@ def friction_of(options, joint_names) -> tuple[Optional[dict], Optional[str], li
 
 
 def _identified(options, joint_names) -> tuple[Optional[dict], Optional[str], list]:
-    from invdyn_ros.bag.identify import identify, IdentifyOptions
+    from invdyn_ros.bag.identify.fit import identify, IdentifyOptions
     with tempfile.TemporaryDirectory(prefix='invdyn_trend') as tmp:
         urdf = options.urdf or _description(options, Path(tmp) / 'robot.urdf')
         opts = IdentifyOptions(
@@ -64,7 +64,7 @@ def _identified(options, joint_names) -> tuple[Optional[dict], Optional[str], li
 
 def _description(options, path: Path) -> str:
     """Write the bag's last robot description to `path`; return it (BagError without one)."""
-    from invdyn_ros.bag.bagio import BagReader
+    from invdyn_ros.bag.bagio.bags import BagReader
     topic = options.robot_description_topic
     with BagReader(options.bag) as reader:
         last = None

@@ -11,10 +11,11 @@ from contextlib import contextmanager
 import json
 from typing import Optional
 
-from invdyn_ros.bag import extras, msgs
-from invdyn_ros.bag.bagio import BagReader, BagWriter
-from invdyn_ros.bag.result import CheckResult
-from invdyn_ros.bag.stats import Summary
+from invdyn_ros.bag import extras
+from invdyn_ros.bag.bagio import msgs
+from invdyn_ros.bag.bagio.bags import BagReader, BagWriter
+from invdyn_ros.bag.check.result import CheckResult
+from invdyn_ros.bag.check.stats import Summary
 from invdyn_ros.errors import BagError
 import numpy as np
 
@@ -64,7 +65,7 @@ def table_of(report: dict) -> str:
     lines.append(f'{"all":<{width}}  {np.sqrt(np.mean(rms ** 2)):11.3e}  '
                  f'{np.max(worst):13.3e}  (torques in N m, forces in N)')
     if report.get('observer'):
-        from invdyn_ros.bag.observe import table as observer_table
+        from invdyn_ros.bag.check.observe import table as observer_table
         lines += observer_table(report)
     if report['truncated']:
         lines.append(f'  WARNING: damaged bag, only the messages before the damage: '

@@ -3,7 +3,7 @@
 Joint states with measured effort from bags, for invdyn_identify: arrays, windows, hold-outs.
 
 Accelerations are estimated from the velocities exactly as invdyn_check does (the local
-quadratic fit of :mod:`invdyn_ros.bag.accel` over the whole bag, on header stamps when every
+quadratic fit of :mod:`invdyn_ros.bag.check.accel` over the whole bag, on header stamps when every
 message has one, else on receive times). Times are seconds from the bag's first joint state.
 """
 from __future__ import annotations
@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import gc
 from typing import Optional, Sequence
 
-from invdyn_ros.bag import align, msgs
-from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW, estimate_acceleration
-from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.bagio import align, msgs
+from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.check.accel import DEFAULT_HALF_WINDOW, estimate_acceleration
 from invdyn_ros.errors import BagError
 import numpy as np
 

@@ -16,8 +16,8 @@ import math
 import re
 from typing import Optional, Sequence
 
-from invdyn_ros.bag.stats import Summary
-from invdyn_ros.bag.stream import EMPTY_WINDOW
+from invdyn_ros.bag.check.stats import Summary
+from invdyn_ros.bag.check.stream import EMPTY_WINDOW
 import numpy as np
 
 COUNT = re.compile(r'(?<![\w.])(\d+)(?= joint states| of \d)')
@@ -36,7 +36,7 @@ def windows(bag: str, seconds: float, start: Optional[float] = None,
     The bag's span is its log-time span from the index (cheap); a bag that cannot be opened
     gets one task, which reports why.
     """
-    from invdyn_ros.bag.bagio import BagReader
+    from invdyn_ros.bag.bagio.bags import BagReader
     try:
         with BagReader(bag) as reader:
             span = (reader.end_ns - reader.start_ns) * 1e-9

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import List, Optional, Tuple
 
-from invdyn_ros.bag.identify_data import Samples
+from invdyn_ros.bag.identify.data import Samples
 from invdyn_ros.core import identification as ident
 import numpy as np
 

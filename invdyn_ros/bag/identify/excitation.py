@@ -24,8 +24,8 @@ import time
 from typing import Optional, Tuple
 
 from invdyn_ros.bag import extras
-from invdyn_ros.bag.identify_checks import regressor_base
-from invdyn_ros.bag.urdf_info import joint_limits, JointLimits
+from invdyn_ros.bag.identify.checks import regressor_base
+from invdyn_ros.bag.identify.urdf_info import joint_limits, JointLimits
 from invdyn_ros.core import identification as ident
 from invdyn_ros.errors import BagError, InvdynError
 import numpy as np
@@ -262,7 +262,7 @@ def write_bag(result: ExciteResult, opts: ExciteOptions) -> None:
     An existing bag is replaced only with ``opts.overwrite`` (never a directory that is not a
     bag: BagWriter refuses that).
     """
-    from invdyn_ros.bag.bagio import BagWriter, ros2_typestore
+    from invdyn_ros.bag.bagio.bags import BagWriter, ros2_typestore
     store = ros2_typestore()
     types = store.types
     times, q, v, acc = trajectory_points(result, opts)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Any, Optional, Sequence
 
-from invdyn_ros.bag import msgs
+from invdyn_ros.bag.bagio import msgs
 from invdyn_ros.errors import BagError, StateError
 from invdyn_ros.live.observer import CollisionMonitor, MomentumObserver, RESET_AFTER
 import numpy as np

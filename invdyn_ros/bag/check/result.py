@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
-from invdyn_ros.bag.stats import Summary
+from invdyn_ros.bag.check.stats import Summary
 import numpy as np
 
 

@@ -3,7 +3,7 @@
 invdyn_identify: friction, armature, inertial or payload parameters from bags with measured effort.
 
 The procedure (doc/identification.md): τ_measured = known + A x + noise, linear in the
-unknowns x (:mod:`invdyn_ros.bag.identify_design`); rows weighted by 1/σ_j per joint (σ_j from
+unknowns x (:mod:`invdyn_ros.bag.identify.design`); rows weighted by 1/σ_j per joint (σ_j from
 the start model's residual, then from a first fit); the delay of the measured effort behind the
 joint states, and the Coulomb velocity_scale of each joint, by 1-D searches (a grid, refined by
 golden section); then the regularised, physically consistent fit of
@@ -18,15 +18,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Optional, Tuple
 
-from invdyn_ros.bag.accel import DEFAULT_HALF_WINDOW
-from invdyn_ros.bag.identify_checks import excitation_report, structural_base
-from invdyn_ros.bag.identify_data import (
-    delayed_rows, hold_out, read_samples, Samples, window,
-)
-from invdyn_ros.bag.identify_design import Design
-from invdyn_ros.bag.urdf_info import joint_limits
-from invdyn_ros.core import identification as ident
-from invdyn_ros.core import inertial_params as ip
+from invdyn_ros.bag.check.accel import DEFAULT_HALF_WINDOW
+from invdyn_ros.bag.identify.checks import excitation_report, structural_base
+from invdyn_ros.bag.identify.data import delayed_rows, hold_out, read_samples, Samples, window
+from invdyn_ros.bag.identify.design import Design
+from invdyn_ros.bag.identify.urdf_info import joint_limits
+from invdyn_ros.core import identification as ident, inertial_params as ip
 from invdyn_ros.errors import BagError, InvdynError
 import numpy as np
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
-from invdyn_ros.bag import fastcdr
-from invdyn_ros.bag.bagio import ros2_typestore
+from invdyn_ros.bag.bagio import fastcdr
+from invdyn_ros.bag.bagio.bags import ros2_typestore
 from invdyn_ros.errors import BagError
 from invdyn_ros.live.joint_map import JointMap
 import numpy as np

@@ -25,9 +25,9 @@ import os
 
 from typing import Optional
 
-from invdyn_ros.bag.align import match_equal
-from invdyn_ros.bag.check import check, CheckOptions
-from invdyn_ros.bag.compare import efforts
+from invdyn_ros.bag.bagio.align import match_equal
+from invdyn_ros.bag.check.checker import check, CheckOptions
+from invdyn_ros.bag.check.comparison import efforts
 import numpy as np
 
 MAX_LAG = 250
@@ -56,6 +56,23 @@ class Verdict:
             text += f', {self.wrong.size} WRONG (worst {self.worst_wrong:.3e})'
         return text
 
+    def failures(self, max_mispaired: float = 0.0) -> list[str]:
+        """
+        Return what makes this replay a failure (empty: it passes).
+
+        A replay passes when every joint state was answered, none wrong, and at most the share
+        ``max_mispaired`` (of the joint states) mispaired.
+        """
+        failures = []
+        if self.answered < self.states:
+            failures.append(f'{self.states - self.answered} joint states unanswered')
+        if self.wrong.size:
+            failures.append(f'{self.wrong.size} answered wrong')
+        if self.mispaired.size > max_mispaired * self.states:
+            failures.append(f'{self.mispaired.size} mispaired, more than '
+                            f'{max_mispaired:.1%} of {self.states}')
+        return failures
+
 
 def _options(values: np.ndarray, k: int) -> np.ndarray:
     """Distinct rows of `values` within MAX_LAG of row k, and a zero row (a timed-out input)."""
@@ -69,7 +86,7 @@ def judge(bag: str | os.PathLike, answers_topic: str = '/feedforward_torques',
     Judge the answers on `answers_topic` against the inputs in `bag` (paired by stamp).
 
     The answers are read from `answers_bag` when given (a recording of a replay of `bag`),
-    else from `bag` itself. `tol` is relative to max(1, largest |torque|); N m | N.
+    else from `bag` itself. `tol` is relative to ``max(1, largest |torque|)``; N m | N.
     """
     if answers_bag is None:
         result = check(CheckOptions(str(bag), reference_topic=answers_topic, keep_samples=True))

@@ -15,13 +15,13 @@ import math
 from pathlib import Path
 from typing import Any, Optional
 
-from invdyn_ros.bag import fastcdr, msgs
-from invdyn_ros.bag.accel import check_window, DEFAULT_HALF_WINDOW
-from invdyn_ros.bag.bagio import BagReader
-from invdyn_ros.bag.desired import FEEDFORWARD_STATES
-from invdyn_ros.bag.observe import DEFAULT_GAIN, TOPIC as OBSERVER_TOPIC
-from invdyn_ros.bag.result import CheckResult
-from invdyn_ros.bag.stream import CHUNK, CONTEXT_S, Pass, Plan, Restart
+from invdyn_ros.bag.bagio import fastcdr, msgs
+from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.check.accel import check_window, DEFAULT_HALF_WINDOW
+from invdyn_ros.bag.check.desired import FEEDFORWARD_STATES
+from invdyn_ros.bag.check.observe import DEFAULT_GAIN, TOPIC as OBSERVER_TOPIC
+from invdyn_ros.bag.check.result import CheckResult
+from invdyn_ros.bag.check.stream import CHUNK, CONTEXT_S, Pass, Plan, Restart
 from invdyn_ros.errors import BagError, InvdynError
 from invdyn_ros.live.settings import DEFAULTS
 
@@ -134,7 +134,7 @@ def check(args: CheckOptions) -> CheckResult:
         while True:  # at most once per topic whose stamps turn out unset: see stream.Restart
             output = None
             if args.output:
-                from invdyn_ros.bag.report import OutputBag
+                from invdyn_ros.bag.check.report import OutputBag
                 output = OutputBag(reader, args.output, args.computed_topic,
                                    args.external_topic if args.observer else None)
             try:

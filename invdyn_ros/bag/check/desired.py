@@ -30,8 +30,8 @@ from __future__ import annotations
 from collections import Counter
 from typing import Any, Sequence
 
-from invdyn_ros.bag import align
-from invdyn_ros.bag.msgs import stamp_ns
+from invdyn_ros.bag.bagio import align
+from invdyn_ros.bag.bagio.msgs import stamp_ns
 from invdyn_ros.errors import BagError
 from invdyn_ros.live import trajectory
 from invdyn_ros.live.joint_map import JointMap

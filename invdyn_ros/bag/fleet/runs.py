@@ -20,7 +20,7 @@ import sys
 from typing import Optional, Sequence
 import warnings
 
-from invdyn_ros.bag.check import check, CheckOptions
+from invdyn_ros.bag.check.checker import check, CheckOptions
 from invdyn_ros.errors import BagError, URDFWarning
 
 BAG_SUFFIXES = ('.mcap', '.bag')
@@ -108,12 +108,12 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
     cannot be checked gives {bag, start_time: None, error: reason}. `plot`: write the bag's PNG
     there. `summary`: add the statistics' moments (a time range's task, for `ranges.merge`).
     """
-    from invdyn_ros.bag import report
+    from invdyn_ros.bag.check import report
     try:
         with warnings.catch_warnings():  # the report lists them (`warning:` lines, JSON)
             warnings.simplefilter('ignore', URDFWarning)
             result = check(replace(options, bag=bag))
-            from invdyn_ros.bag.fleet_friction import friction_of
+            from invdyn_ros.bag.fleet.friction import friction_of
             friction = friction_of(replace(options, bag=bag), result.joint_names)
         if plot:
             try:
@@ -131,7 +131,7 @@ def bag_report(bag: str, options: CheckOptions, plot: Optional[str] = None,
         out['friction'], out['friction_source'] = friction[:2]
         out['notes'] += friction[2]
         if summary:
-            from invdyn_ros.bag.ranges import summary_dict, SUMMARY_KEY
+            from invdyn_ros.bag.fleet.ranges import summary_dict, SUMMARY_KEY
             out[SUMMARY_KEY] = summary_dict(result.summary)
         return out
     # Messages name the bag already, but an --output or --plot path or a crash may not.
@@ -194,7 +194,7 @@ def run_local(work: Sequence[tuple], jobs: int) -> list[dict]:
     # forkserver: workers forked from a clean server process, never from one that may hold
     # threads (numba's pools), and without importing everything again as spawn would.
     context = multiprocessing.get_context('forkserver')
-    context.set_forkserver_preload(['invdyn_ros.bag.fleet'])
+    context.set_forkserver_preload(['invdyn_ros.bag.fleet.runs'])
     with futures.ProcessPoolExecutor(max_workers=min(jobs, len(work)),
                                      mp_context=context) as pool:
         running = [pool.submit(worker_report, *task) for task in work]

@@ -15,7 +15,7 @@ import threading
 import time
 from typing import Sequence
 
-from invdyn_ros.bag.bagio import BagWriter, ros2_typestore
+from invdyn_ros.bag.bagio.bags import BagWriter, ros2_typestore
 
 
 class Recorder:
@@ -33,7 +33,7 @@ class Recorder:
 
     def discover(self) -> None:
         """Subscribe to every pending topic that now has a publisher with a known type."""
-        from invdyn_ros.bag.ros import message_class
+        from invdyn_ros.bag.bagio.ros import message_class
         types = dict(self.node.get_topic_names_and_types())
         for topic in list(self.pending):
             names = types.get(topic)

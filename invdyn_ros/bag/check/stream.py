@@ -23,11 +23,13 @@ import gc
 import sys
 from typing import Any, Optional
 
-from invdyn_ros.bag import align, desired, extras, msgs, observe
-from invdyn_ros.bag.accel import local_fit
-from invdyn_ros.bag.bagio import BagReader
-from invdyn_ros.bag.result import CheckResult
-from invdyn_ros.bag.stats import Summary
+from invdyn_ros.bag import extras
+from invdyn_ros.bag.bagio import align, msgs
+from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.check import desired, observe
+from invdyn_ros.bag.check.accel import local_fit
+from invdyn_ros.bag.check.result import CheckResult
+from invdyn_ros.bag.check.stats import Summary
 from invdyn_ros.errors import BagError, InvdynError
 import numpy as np
 

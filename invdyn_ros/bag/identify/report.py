@@ -6,7 +6,7 @@ import json
 from typing import Optional
 
 from invdyn_ros.bag import extras
-from invdyn_ros.bag.identify import IdentifyResult, SetStats
+from invdyn_ros.bag.identify.fit import IdentifyResult, SetStats
 import numpy as np
 
 

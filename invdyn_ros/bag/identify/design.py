@@ -18,8 +18,8 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Sequence
 
-from invdyn_ros.bag.identify_data import Samples
-from invdyn_ros.bag.urdf_info import link_inertials
+from invdyn_ros.bag.identify.data import Samples
+from invdyn_ros.bag.identify.urdf_info import link_inertials
 from invdyn_ros.core import inertial_params as ip
 from invdyn_ros.description.parameters import (
     Friction, JointParameters, LinkInertial, ModelParameters,

@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import os
 
-from invdyn_ros.bag import msgs
-from invdyn_ros.bag.align import match_equal
-from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.bagio import msgs
+from invdyn_ros.bag.bagio.align import match_equal
+from invdyn_ros.bag.bagio.bags import BagReader
 from invdyn_ros.errors import BagError
 import numpy as np
 
@@ -67,7 +67,7 @@ def efforts(bag: str | os.PathLike, topic: str, joint_names=None) -> EffortSerie
 
 
 def compare(a: EffortSeries, b: EffortSeries) -> Comparison:
-    """Pair `b`'s messages with `a`'s by stamp and measure |a - b| per joint."""
+    """Pair `b`'s messages with `a`'s by stamp and measure ``|a - b|`` per joint."""
     if set(a.joint_names) != set(b.joint_names):
         raise BagError(f'joint names differ: {list(a.joint_names)} vs {list(b.joint_names)}')
     order = [b.joint_names.index(n) for n in a.joint_names]
