@@ -77,7 +77,7 @@ def status(pid: int) -> Dict[str, int]:
 
 def run_once(params: Path, settle: float, env: Dict[str, str]) -> dict:
     """Start one node, feed it until it answers, settle, and read its memory."""
-    from invdyn_ros.bag.bagio.msgs import joint_state_cdr
+    from invdyn_ros.bag.bagio import joint_state_cdr
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState

@@ -43,7 +43,7 @@ import time
 from typing import Dict, List, Optional
 
 from geometry_msgs.msg import WrenchStamped
-from invdyn_ros.bag.bagio.msgs import joint_state_cdr
+from invdyn_ros.bag.bagio import joint_state_cdr
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException

@@ -16,7 +16,7 @@ import sys
 import time
 from typing import List, Tuple
 
-from invdyn_ros.bag.bagio.bags import BagReader, BagWriter
+from invdyn_ros.bag.bagio import BagReader, BagWriter
 from invdyn_ros.bag.bagio.msgs import JOINT_STATE, joint_state_cdr
 import numpy as np
 from realdata import realdata, ROOT

@@ -7,7 +7,7 @@ Run: ``python examples/check_bag.py``.
 """
 from pathlib import Path
 
-from invdyn_ros.bag.check.checker import check, CheckOptions
+from invdyn_ros.bag.check import check, CheckOptions
 import numpy as np
 
 BAG = Path(__file__).resolve().parents[1] / 'bags' / 'arm7_excitation'

@@ -95,8 +95,7 @@ def main() -> int:
 
 
 def _report(recording: Path, plot: Path, started: float) -> int:
-    from invdyn_ros.bag.check.comparison import compare, efforts
-    from invdyn_ros.bag.check.explain import judge
+    from invdyn_ros.bag.check import compare, efforts, judge
     from invdyn_ros.cli.check import main as check_main
     import numpy as np
 
@@ -128,7 +127,7 @@ def _passed(verdict) -> bool:
 
 
 def _only(series, stamps):
-    from invdyn_ros.bag.check.comparison import EffortSeries
+    from invdyn_ros.bag.check import EffortSeries
     import numpy as np
     keep = np.isin(series.stamp_ns, stamps)
     return EffortSeries(series.stamp_ns[keep], series.joint_names, series.effort[keep])

@@ -7,8 +7,8 @@ Run by tools/make_bags.py after recording, or alone: `python -m tools.make_bags 
 from pathlib import Path
 
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio.bags import BagReader
-from invdyn_ros.bag.check.explain import judge
+from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.check import judge
 import numpy as np
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'

@@ -10,7 +10,7 @@ carry the same header stamp, so that a subscriber holding the latest wrench and 
 import time
 from typing import Callable, Optional, Sequence
 
-from invdyn_ros.bag.bagio.msgs import joint_state_cdr, joint_trajectory_cdr
+from invdyn_ros.bag.bagio import joint_state_cdr, joint_trajectory_cdr
 import numpy as np
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

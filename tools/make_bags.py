@@ -19,7 +19,7 @@ import sys
 import time
 from typing import Optional
 
-from invdyn_ros.bag.check.explain import judge
+from invdyn_ros.bag.check import judge
 from invdyn_ros.cli.check import main as check_main
 from invdyn_ros.live.procs import console, ros_env, stop
 import numpy as np

@@ -75,7 +75,7 @@ def _trajectory(names, motion: Quintic, start: float, stamp0: int):
 
 def stream(driver, motion: Quintic, oracle: PinOracle, seed: int = 9) -> int:
     """Publish the windows, joint states and references for DURATION s; return the states."""
-    from invdyn_ros.bag.bagio.msgs import joint_state_cdr
+    from invdyn_ros.bag.bagio import joint_state_cdr
     period = 1.0 / RATE
     count = int(DURATION * RATE)
     jitter = 0.3 * period * (np.random.default_rng(seed).random(count) - 0.5)

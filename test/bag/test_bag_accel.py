@@ -1,6 +1,6 @@
 # Copyright 2026 invdyn_ros maintainers. Licensed under the Apache License, Version 2.0.
 """The velocity-fit acceleration estimate against analytic trajectories, with its error bound."""
-from invdyn_ros.bag.check.accel import estimate_acceleration
+from invdyn_ros.bag.check import estimate_acceleration
 import numpy as np
 import pytest
 

@@ -300,7 +300,7 @@ def test_sparse_partial_accelerations_follow_the_node(tmp_path, capsys, arm, tra
 def test_judge_sorts_answers(tmp_path, arm, traj):
     """explain.judge: right, mispaired (neighbour's or zero acceleration/wrench) and wrong."""
     from bagfactory import BagMaker
-    from invdyn_ros.bag.check.explain import judge
+    from invdyn_ros.bag.check import judge
     w = wrenches(len(traj.t))
     path = make_bag(tmp_path / 'inputs', arm, traj, xml=ARM, wrench=w, wrench_frame='tool0')
     answers = oracle_torques(ARM, arm, traj, w)

@@ -11,8 +11,7 @@ import re
 from bagfactory import excitation, make_bag, URDF_DIR, wrenches
 from ident_bags import make_identification_bag, true_robot
 from invdyn_ros import ModelParameters, RobotModel
-from invdyn_ros.bag.check.checker import check, CheckOptions
-from invdyn_ros.bag.check.stats import Summary
+from invdyn_ros.bag.check import check, CheckOptions, Summary
 from invdyn_ros.cli.check import main
 from invdyn_ros.cli.identify import main as identify_main
 import numpy as np

@@ -14,8 +14,7 @@ import json
 
 from bagfactory import BagMaker, excitation, make_bag, oracle_torques, Trajectory, URDF_DIR
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.check.checker import check, CheckOptions
-from invdyn_ros.bag.check.report import to_json
+from invdyn_ros.bag.check import check, CheckOptions, to_json
 from invdyn_ros.cli.check import main
 import numpy as np
 import pytest

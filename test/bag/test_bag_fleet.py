@@ -164,7 +164,7 @@ def test_per_bag_plots_outputs_and_trend(logs, tmp_path, capsys):
     assert (tmp_path / 'trend.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     rc, items, _ = run_json(capsys, tmp_path / 'out', '--reference-topic', '/computed_torques')
     assert rc == 0 and all(max(i['max_abs_error']) < 1e-12 for i in items)
-    from invdyn_ros.bag.fleet.report import trend
+    from invdyn_ros.bag.fleet import trend
     assert trend(items + [{'bag': 'x', 'start_time': None, 'error': 'bad'}],
                  str(tmp_path / 't2.png')) == 2
 

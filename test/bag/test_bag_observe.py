@@ -13,9 +13,8 @@ import json
 
 from bagfactory import BagMaker
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import msgs
-from invdyn_ros.bag.bagio.bags import BagReader
-from invdyn_ros.bag.check.checker import check, CheckOptions
+from invdyn_ros.bag.bagio import BagReader, msgs
+from invdyn_ros.bag.check import check, CheckOptions
 from invdyn_ros.cli.check import main
 import numpy as np
 from pin_oracle import urdf_text

@@ -6,7 +6,7 @@ import sys
 
 from bagfactory import nightly_bag, URDF_DIR
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.check.checker import CheckOptions
+from invdyn_ros.bag.check import CheckOptions
 from invdyn_ros.bag.fleet import ranges, runs as fleet
 from invdyn_ros.cli.check import main
 import pytest

@@ -10,11 +10,8 @@ wrenches with gaps longer than their timeout in three frames, reference messages
 """
 from bagfactory import BagMaker, excitation, oracle_torques, URDF_DIR, wrenches
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import msgs
-from invdyn_ros.bag.bagio.bags import BagReader
-from invdyn_ros.bag.check import stream
-from invdyn_ros.bag.check.checker import check, CheckOptions
-from invdyn_ros.bag.check.report import to_json
+from invdyn_ros.bag.bagio import BagReader, msgs
+from invdyn_ros.bag.check import check, CheckOptions, stream, to_json
 import numpy as np
 import pytest
 
@@ -124,7 +121,7 @@ def test_chunked_equals_whole_bag(rough, options):
 
 def test_estimate_matches_the_whole_record_fit(rough):
     """The chunked fit is the whole record's fit: estimate_acceleration on all stamps at once."""
-    from invdyn_ros.bag.check.accel import estimate_acceleration
+    from invdyn_ros.bag.check import estimate_acceleration
     result = run(rough, 7, accel_source='estimate', tip_link='tool0')
     stamps = result.all_stamps
     order = np.argsort(stamps, kind='stable')
@@ -190,7 +187,7 @@ def test_held_rows_do_not_grow_with_the_bag(arm, tmp_path, stop):
     Also when the joint states stop part-way and the other topics go on (`stop` [s]): the
     messages waiting for the output bag and the partners stay bounded too.
     """
-    from invdyn_ros.bag.check.report import OutputBag
+    from invdyn_ros.bag.check import OutputBag
     peaks = {}
     for seconds in (4.0, 12.0):
         path = rough_bag(tmp_path / f'b{seconds:g}', arm, duration=seconds, states_until=stop)

@@ -9,10 +9,8 @@ import json
 from pathlib import Path
 import signal
 
-from invdyn_ros.bag.bagio.align import match_equal
-from invdyn_ros.bag.bagio.bags import BagReader
-from invdyn_ros.bag.check.comparison import compare, efforts, EffortSeries
-from invdyn_ros.bag.check.explain import judge
+from invdyn_ros.bag.bagio import BagReader, match_equal
+from invdyn_ros.bag.check import compare, efforts, EffortSeries, judge
 from invdyn_ros.cli.check import main as check_main
 from live_replay import replay_through_node
 import numpy as np

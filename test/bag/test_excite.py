@@ -10,9 +10,9 @@ import contextlib
 import io
 
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.bagio import BagReader
+from invdyn_ros.bag.identify import joint_limits
 from invdyn_ros.bag.identify.checks import regressor_base
-from invdyn_ros.bag.identify.urdf_info import joint_limits
 from invdyn_ros.cli.excite import main
 import numpy as np
 from pin_oracle import URDF_DIR

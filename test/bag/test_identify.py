@@ -12,8 +12,7 @@ from ident_bags import (
     make_identification_bag, random_motion, true_robot, TrueRobot, write_joint_states,
 )
 from invdyn_ros import ModelParameters, RobotModel
-from invdyn_ros.bag.identify.data import read_samples
-from invdyn_ros.bag.identify.fit import identify, IdentifyOptions
+from invdyn_ros.bag.identify import identify, IdentifyOptions, read_samples
 from invdyn_ros.cli.identify import main
 from invdyn_ros.core import inertial_params as ip
 import numpy as np

@@ -9,7 +9,7 @@ state's stamp, so no answer may be another stamp's.
 from pathlib import Path
 import signal
 
-from invdyn_ros.bag.bagio.bags import BagReader
+from invdyn_ros.bag.bagio import BagReader
 from live_replay import replay_through_node
 from optional import NO_RCLPY
 import pytest

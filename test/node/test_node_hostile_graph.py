@@ -20,7 +20,7 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio.msgs import joint_state_cdr
+from invdyn_ros.bag.bagio import joint_state_cdr
 from node_harness import ARM, NAMES, Q
 import numpy as np
 from pin_oracle import urdf_text

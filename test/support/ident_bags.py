@@ -14,10 +14,9 @@ from typing import Dict, Optional, Sequence
 import xml.etree.ElementTree as ElementTree
 
 from invdyn_ros import RobotModel
-from invdyn_ros.bag.bagio import msgs
-from invdyn_ros.bag.bagio.bags import BagWriter
+from invdyn_ros.bag.bagio import BagWriter, msgs
+from invdyn_ros.bag.identify import joint_limits
 from invdyn_ros.bag.identify.excitation import fourier
-from invdyn_ros.bag.identify.urdf_info import joint_limits
 import numpy as np
 
 T0 = 1_700_000_000 * 10 ** 9
