@@ -60,12 +60,16 @@ import numpy as np
  R_RECEIVED, H_INFO,
  # effort limits (EffortLimits): the limits (0: off), clamp or count only, the per-joint counts
  X_ELIM, X_ECLAMP, X_ECOUNT,
- TABLE_SIZE) = range(143)
+ # rcl_take's answers other than a message or "none waiting"
+ C_TAKE_ERRORS,
+ TABLE_SIZE) = range(144)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
 """X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one Python must re-express."""
 CLOCK_MONOTONIC = 1
+RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
+"""rcl_take's answer when no message waits (any other non-zero one counts in C_TAKE_ERRORS)."""
 TAG_JOINT_STATES = 0
 """R_TAGS: a slot's topic, 0 for joint_states, k for the input subscription H_INk."""
 _ZERO = np.uint64(0)
@@ -120,6 +124,43 @@ def _call3(typingctx, fn, a, b, c):
 @intrinsic
 def _call4(typingctx, fn, a, b, c, d):
     return types.int32(*([types.uint64] * 5)), _indirect
+
+
+# ---------------------------------------------------------------- words shared unlocked
+# R_PENDING is the one word both sides touch outside the mutex. Each side writes its own word
+# first and reads the other's after (the waker: R_PENDING, then the mutex's lock word in
+# trylock; the holder: the lock word in unlock, then R_PENDING): the store-buffering pattern.
+# Neither pthread_mutex_trylock nor _unlock promises a full barrier (on aarch64 a failed
+# trylock orders nothing), so a seq_cst fence sits between each side's store and its load,
+# and R_PENDING itself is read and written with atomic seq_cst accesses.
+@intrinsic
+def _fence(typingctx):
+    def codegen(context, builder, signature, args):
+        builder.fence('seq_cst')
+        return context.get_dummy_value()
+    return types.void(), codegen
+
+
+def _word_pointer(context, builder, signature, args):
+    table = context.make_array(signature.args[0])(context, builder, args[0])
+    return builder.gep(table.data, [args[1]])
+
+
+@intrinsic
+def _load_shared(typingctx, table, word):
+    def codegen(context, builder, signature, args):
+        return builder.load_atomic(_word_pointer(context, builder, signature, args), 'seq_cst',
+                                   8)
+    return types.uint64(table, word), codegen
+
+
+@intrinsic
+def _store_shared(typingctx, table, word, value):
+    def codegen(context, builder, signature, args):
+        builder.store_atomic(args[2], _word_pointer(context, builder, signature, args),
+                             'seq_cst', 8)
+        return context.get_dummy_value()
+    return types.void(table, word, types.uint64), codegen
 
 
 @njit(cache=True)
@@ -351,6 +392,16 @@ def _monitor(T, stamp, r, active, any_active) -> None:
 
 
 @njit(cache=True)
+def _took(T, ret) -> bool:
+    """Say whether rcl_take answered a message; count an answer that is neither one nor none."""
+    if ret == 0:
+        return True
+    if ret != RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+        T[C_TAKE_ERRORS] += _ONE
+    return False
+
+
+@njit(cache=True)
 def _take_all(T) -> bool:
     """
     Take every waiting message (the mutex held); answer whether Python has some to do.
@@ -375,7 +426,7 @@ def _take_all(T) -> bool:
                 T[R_BLOCKED] = _ONE
                 return True
             slot = T[R_SLOTS] + (head % cap) * np.uint64(SLOT_BYTES)
-            if _call4(T[F_TAKE], sub, slot, T[H_INFO], _ZERO) != 0:
+            if not _took(T, _call4(T[F_TAKE], sub, slot, T[H_INFO], _ZERO)):
                 break
             tags[head % cap] = tag
             received[head % cap] = info[1]
@@ -387,7 +438,7 @@ def _take_all(T) -> bool:
             T[R_BLOCKED] = np.uint64(1)   # left in rcl's queue until Python catches up
             break
         slot = T[R_SLOTS] + (head % cap) * np.uint64(SLOT_BYTES)
-        if _call4(T[F_TAKE], T[H_SUB], slot, T[H_INFO], _ZERO) != 0:
+        if not _took(T, _call4(T[F_TAKE], T[H_SUB], slot, T[H_INFO], _ZERO)):
             break
         received[head % cap] = info[1]
         now = _now(T)
@@ -414,19 +465,41 @@ def pump(T) -> None:
     mutex waits for the GIL. R_PENDING, set before each try, makes the holder (this callback
     on another thread, or Python: ``native_path._Mutex``) take again after it unlocks.
     """
-    T[R_PENDING] = np.uint64(1)
+    _store_shared(T, R_PENDING, _ONE)
+    _fence()
     wake = False
     while _call1(T[F_TRYLOCK], T[H_MUTEX]) == 0:
-        T[R_PENDING] = _ZERO
+        _store_shared(T, R_PENDING, _ZERO)
         wake = _take_all(T) or wake
         _call1(T[F_UNLOCK], T[H_MUTEX])
-        if T[R_PENDING] == _ZERO:
+        _fence()
+        if _load_shared(T, R_PENDING) == _ZERO:
             break
     if wake:
         _call2(T[F_NOTIFY], T[H_EVENTFD], np.uint64(1))
+
+
+@njit(cache=True)
+def release(T, take: bool) -> None:
+    """
+    Unlock the mutex Python holds, then take what waits if ``take`` or a callback asked.
+
+    A callback that found the mutex taken left its messages to the holder (R_PENDING): the
+    holder's side of :func:`pump`'s hand-shake, with the same fence.
+    """
+    _call1(T[F_UNLOCK], T[H_MUTEX])
+    _fence()
+    if take or _load_shared(T, R_PENDING) != _ZERO:
+        pump(T)
 
 
 @cfunc(types.void(types.voidptr, types.uintp), cache=True)
 def on_joint_states(user_data, count):
     """rcl_event_callback_t: ``user_data`` is the table's address."""
     pump(carray(_u64(user_data), (TABLE_SIZE,)))
+
+
+@cfunc(types.void(types.voidptr, types.uintp), cache=True)
+def unlock_for_python(user_data, take):
+    """Python's unlock (ctypes, the GIL released): :func:`release` of the table at user_data."""
+    release(carray(_u64(user_data), (TABLE_SIZE,)), take != 0)

@@ -78,8 +78,9 @@ class NativeJointStates:
         self._table = T = np.zeros(k.TABLE_SIZE, np.uint64)
         self._mutex = np.zeros(64, np.uint8)            # PTHREAD_MUTEX_INITIALIZER is zeros
         self._mutex_address, self._table_address = _address(self._mutex), _address(T)
-        self._pump = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_size_t)(
-            k.on_joint_states.address)
+        self._unlock = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_size_t)(
+            k.unlock_for_python.address)
+        self._take_on_unlock = False
         self._timespec = np.zeros(2, np.int64)
         self._slots = (rcl_ffi.SerializedMessage * RING)()
         for slot in self._slots:
@@ -153,10 +154,11 @@ class NativeJointStates:
     def summary(self) -> str:
         """Return the diagnostics' 'hot path' value: who answered how many joint states."""
         T, k = self._table, self._k
-        failed = int(T[k.C_PUBLISH_FAILED])
+        failed, errors = int(T[k.C_PUBLISH_FAILED]), int(T[k.C_TAKE_ERRORS])
         return (f'native: {int(T[k.C_ANSWERED])} of {int(T[k.C_TAKEN])} joint states answered '
                 f'in the DDS callback, {int(T[k.C_QUEUED])} handed to Python'
-                + (f', {failed} publishes refused by rcl' if failed else ''))
+                + (f', {failed} publishes refused by rcl' if failed else '')
+                + (f', {errors} takes failed in rcl' if errors else ''))
 
     @property
     def publish_failures(self) -> int:
@@ -233,7 +235,7 @@ class NativeJointStates:
                     # The callback left messages in rcl's queue (the ring was full) and rcl
                     # calls it again only for a new one: leaving the mutex takes them now.
                     T[k.R_BLOCKED] = 0
-                    T[k.R_PENDING] = 1
+                    self._take_on_unlock = True
 
     def _earliest_first(self, tail: int, head: int) -> None:
         """
@@ -392,7 +394,9 @@ class _Mutex:
     ``with``: the callback's pthread mutex, taken from Python (the GIL released meanwhile).
 
     On leaving, a callback that found the mutex taken (R_PENDING) is run again here, with the GIL
-    released (ctypes), so that its messages do not wait for the next one.
+    released (ctypes), so that its messages do not wait for the next one: the compiled
+    ``release``, whose fence the hand-shake needs (a plain unlock, then a read of R_PENDING,
+    may read it before the unlock is seen on a weakly ordered CPU).
     """
 
     __slots__ = ('_path',)
@@ -406,9 +410,11 @@ class _Mutex:
 
     def __exit__(self, *exc: object) -> None:
         path = self._path
-        path._rcl.mutex_unlock(path._mutex_address)
-        if path._table[path._k.R_PENDING] and not path._stopping:
-            path._pump(path._table_address, 0)
+        take, path._take_on_unlock = path._take_on_unlock, False
+        if path._stopping:
+            path._rcl.mutex_unlock(path._mutex_address)
+        else:
+            path._unlock(path._table_address, take)
 
 
 def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,

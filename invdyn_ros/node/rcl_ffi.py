@@ -2,17 +2,18 @@
 """
 The few C functions of rcl, rcutils and libc that the native joint-state path calls (ctypes).
 
-They are the libraries rclpy itself runs on, found where rclpy loaded them: nothing is built or
-downloaded. :func:`bind` answers :class:`Rcl` (function addresses for the compiled callback,
-callables for Python) or raises :class:`Unavailable` saying what is missing; the node then runs
-the Python path. The structures are those of rcutils (``rcutils_uint8_array_t``, which is
+They are the libraries rclpy itself runs on, found through rclpy's extension module (the
+libraries it was linked with): nothing is built or downloaded. :func:`bind` answers
+:class:`Rcl` (function addresses for the compiled callback, callables for Python) or raises
+:class:`Unavailable` saying what is missing; the node then runs the Python path. The
+structures are those of rcutils (``rcutils_uint8_array_t``, which is
 ``rcl_serialized_message_t``, and ``rcutils_allocator_t``), stable since ROS 2 Dashing.
 """
 from __future__ import annotations
 
 import ctypes
-from pathlib import Path
-from typing import Dict, Optional
+import os
+from typing import Optional
 
 __all__ = ['MessageInfo', 'Rcl', 'SerializedMessage', 'Unavailable', 'bind']
 
@@ -54,21 +55,25 @@ RECEIVED_OFFSET = MessageInfo.received_timestamp.offset
 """Byte offset of received_timestamp in rmw_message_info_t (the compiled callback reads it)."""
 
 
-def _loaded_libraries() -> Dict[str, str]:
-    """Return {file name: path} of the shared libraries this process has mapped."""
-    found: Dict[str, str] = {}
-    for line in Path('/proc/self/maps').read_text().splitlines():
-        path = line.split(maxsplit=5)[-1] if line.count(' ') >= 5 else ''
-        if path.startswith('/') and '.so' in path:
-            found.setdefault(Path(path).name, path)
-    return found
+def _rclpy_libraries() -> ctypes.CDLL:
+    """
+    Return rclpy's own extension module, through which its rcl and rcutils resolve.
 
-
-def _library(loaded: Dict[str, str], name: str) -> ctypes.CDLL:
-    path = loaded.get(name)
-    if path is None:
-        raise Unavailable(f'{name} is not loaded in this process (rclpy not imported?)')
-    return ctypes.CDLL(path)
+    dlsym on a library's handle searches the libraries it was linked with, so the functions
+    found are those rclpy itself calls, whatever their files are named or wherever they lie.
+    """
+    try:
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+    except ImportError as err:
+        raise Unavailable(f'rclpy cannot be imported: {err}') from None
+    path = getattr(rclpy_implementation, '__file__', None)
+    if not path:
+        raise Unavailable("rclpy's extension module has no file")
+    try:
+        # Loaded already by the import above: RTLD_NOLOAD hands back that same copy.
+        return ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
+    except OSError as err:
+        raise Unavailable(f"rclpy's extension module is not loaded: {err}") from None
 
 
 def _address(function) -> int:
@@ -79,25 +84,22 @@ class Rcl:
     """The bound functions: ``addr`` for the compiled callback, Python callables for the rest."""
 
     def __init__(self) -> None:
-        import rclpy  # noqa: F401 - maps librcl and librcutils into the process
-        loaded = _loaded_libraries()
-        rcl = _library(loaded, 'librcl.so')
-        rcutils = _library(loaded, 'librcutils.so')
+        linked = _rclpy_libraries()
         libc = ctypes.CDLL(None)
         try:
             self.addr = {
-                'take': _address(rcl.rcl_take_serialized_message),
-                'publish': _address(rcl.rcl_publish_serialized_message),
+                'take': _address(linked.rcl_take_serialized_message),
+                'publish': _address(linked.rcl_publish_serialized_message),
                 'trylock': _address(libc.pthread_mutex_trylock),
                 'unlock': _address(libc.pthread_mutex_unlock),
                 'clock': _address(libc.clock_gettime),
                 'memcpy': _address(libc.memcpy),
                 'notify': _address(libc.eventfd_write),
             }
-            self._set_callback = rcl.rcl_subscription_set_on_new_message_callback
-            self._array_init = rcutils.rcutils_uint8_array_init
-            self._array_fini = rcutils.rcutils_uint8_array_fini
-            self._default_allocator = rcutils.rcutils_get_default_allocator
+            self._set_callback = linked.rcl_subscription_set_on_new_message_callback
+            self._array_init = linked.rcutils_uint8_array_init
+            self._array_fini = linked.rcutils_uint8_array_fini
+            self._default_allocator = linked.rcutils_get_default_allocator
         except AttributeError as err:
             raise Unavailable(f'the rcl C API lacks a function: {err}') from None
         self._set_callback.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
