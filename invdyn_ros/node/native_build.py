@@ -7,7 +7,8 @@ code; with the cache filled the import takes a fraction of a second, without it 
 2 cores (the callback and every kernel it compiles in). A node must not wait that long for its
 first torque after an install, so (``INVDYN_NATIVE_BUILD=background``, the default) a node that
 finds no built callback answers on the Python hot path and starts one child process, at nice
-+10, that builds it; the next start finds it and runs the native path.
++10, that builds it; when it is built the running node switches over
+(:class:`invdyn_ros.node.native_path.AwaitingBuild`, :func:`wait_until_built`).
 ``INVDYN_NATIVE_BUILD=wait`` builds in the node's own process instead (the first torque waits).
 
 "Built" is a marker this module writes beside numba's cache once the import has succeeded in
@@ -24,6 +25,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import threading
 from types import ModuleType
 from typing import List, Optional
 
@@ -32,6 +34,18 @@ from invdyn_ros.node.rcl_ffi import Unavailable
 ENV = 'INVDYN_NATIVE_BUILD'
 KINDS = ('background', 'wait')
 KERNEL = Path(__file__).resolve().parent / 'native_kernel.py'
+ATTEMPTS = 3
+"""Builds a waiting node starts (another process's failed build is retried) before it gives up."""
+POLL = 0.5
+"""Seconds between two looks at the build by a waiting node (it also looks for a stop)."""
+
+
+class NotBuilt(Unavailable):
+    """The callback is not built yet; ``child`` is the process building it."""
+
+    def __init__(self, message: str, child: subprocess.Popen) -> None:
+        super().__init__(message)
+        self.child = child
 
 
 def choose() -> str:
@@ -109,19 +123,49 @@ def kernel(mode: str) -> ModuleType:
     """
     Return the compiled callback's module for a node starting in build ``mode``.
 
-    Unavailable (the node runs the Python path, saying why) if numba cannot run it, or in
+    Unavailable (the node runs the Python path, saying why) if numba cannot run it; NotBuilt in
     ``background`` mode while it is not built yet: then the child that builds it is started.
     """
     from invdyn_ros.core.kernels import jit
     if not jit.JIT:
         raise Unavailable('numba is missing or disabled (NUMBA_DISABLE_JIT)')
     if mode == 'background' and built() is False:
-        start_background_build()
-        raise Unavailable('the compiled callback is not built yet; a child process at nice '
-                          '+10 builds it now (once after an install or an upgrade, about 30 s '
-                          f'on 2 cores) and the next start runs it; {ENV}=wait builds it at '
-                          'start instead')
+        raise NotBuilt('the compiled callback is not built yet; a child process at nice +10 '
+                       'builds it now (once after an install or an upgrade, about 30 s on 2 '
+                       'cores) and the node switches to it then; '
+                       f'{ENV}=wait builds it at start instead', start_background_build())
     return import_kernel()
+
+
+def wait_until_built(child: subprocess.Popen, stop: threading.Event) -> Optional[str]:
+    """
+    Wait for the callback to be built (``child`` building it); None then, else why not.
+
+    A child that leaves at once found another process building (the lock): then this waits
+    for that one's lock and, if it failed, starts a build again, ATTEMPTS builds in all. Returns
+    'stopped' as soon as ``stop`` is set.
+    """
+    for attempt in range(ATTEMPTS):
+        if attempt:
+            child = start_background_build()
+        while child.poll() is None:
+            if stop.wait(POLL):
+                return 'stopped'
+        if built():
+            return None
+        if child.returncode != 0:
+            return f'the build failed (exit {child.returncode})'
+        with open(marker().with_suffix('.lock'), 'w') as lock:   # the other builder's
+            while True:
+                try:
+                    fcntl.flock(lock, fcntl.LOCK_SH | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if stop.wait(POLL):
+                        return 'stopped'
+        if built():
+            return None
+    return f'{ATTEMPTS} builds ended without it'
 
 
 def warm_up_kernels() -> None:
@@ -130,11 +174,12 @@ def warm_up_kernels() -> None:
     feedforward.warm_up_model().warm_up()
 
 
-def start_background_build() -> None:
+def start_background_build() -> subprocess.Popen:
     """Start the child that builds the callback (it returns at once if another one is at it)."""
-    subprocess.Popen([sys.executable, '-m', 'invdyn_ros.node.native_build', '--background'],
-                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                     stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
+    return subprocess.Popen(
+        [sys.executable, '-m', 'invdyn_ros.node.native_build', '--background'],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True, close_fds=True)
 
 
 def main(argv: Optional[List[str]] = None) -> int:

@@ -15,9 +15,10 @@ with the same keys, counters and warnings as the Python path. After each input P
 :meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
 off), so a message sees one configuration whole.
 
-The ``hot_path`` parameter set to python (or an rcl without message callbacks, no numba, or a
-callback not built yet: :mod:`native_build`) keeps the plain rclpy subscription; the node logs
-which path runs and why.
+The ``hot_path`` parameter set to python (or an rcl without message callbacks, or no numba)
+keeps the plain rclpy subscription; the node logs which path runs and why. While the callback
+is being built (:mod:`native_build`), :class:`AwaitingBuild` answers on the same subscriptions
+in Python and hands them over when it is built.
 """
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ import ctypes
 import os
 import struct
 import threading
-from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple
+import time
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.live import observer as obs_mod
 from invdyn_ros.live.layouts import joint_state_entry, Refusal
@@ -43,6 +45,8 @@ REORDER_WINDOW = 64
 """Waiting messages the hot thread compares to apply the earliest-received first."""
 SLOT_CAPACITY = 512
 """Initial bytes of a ring slot; rmw grows it for a longer message."""
+INPUTS = 3
+"""Input topics besides joint_states the compiled callback takes (its words H_IN1..H_IN3)."""
 _NS = 1_000_000_000
 _STAMP = struct.Struct('<iI')
 
@@ -60,13 +64,79 @@ class Input(NamedTuple):
     handle: Callable[[bytes], None]
 
 
+class Subscriptions:
+    """
+    The rcl subscriptions of joint_states and the other inputs, outside any executor.
+
+    No QoS-event handlers: waiting on a reader's events in a wait set wakes on every message
+    the callback takes (measured: a busy executor thread). The graph is checked instead, in the
+    diagnostics thread (:meth:`check_publishers`).
+    """
+
+    def __init__(self, node: Any, qos: QoSProfile, inputs: Sequence[Input]) -> None:
+        if len(inputs) > INPUTS:
+            raise ValueError(f'{len(inputs)} inputs besides joint_states: the compiled '
+                             f'callback takes {INPUTS}')
+        self._node, self._qos = node, qos
+        self.joint_states = self._subscribe(JointState, 'joint_states', qos)
+        self.inputs = [(self._subscribe(i.msg_type, i.topic, i.qos), i) for i in inputs]
+        self._warned: set = set()
+
+    def _subscribe(self, msg_type: Any, topic: str, qos: QoSProfile) -> Any:
+        check_is_valid_msg_type(msg_type)
+        node = self._node
+        with node.handle:
+            return _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
+
+    def handles(self) -> List[Any]:
+        """Return the rclpy subscription handles, joint_states first."""
+        return [self.joint_states] + [sub for sub, _ in self.inputs]
+
+    @property
+    def topics(self) -> List[str]:
+        """Return the input topics, joint_states first."""
+        return ['joint_states'] + [i.topic for _, i in self.inputs]
+
+    def check_publishers(self) -> List[str]:
+        """
+        Return a warning for each new joint_states publisher this subscription cannot hear.
+
+        What rclpy's default QoS-event handlers say: a best-effort publisher (this reader is
+        reliable), or another message type.
+        """
+        found = []
+        node = self._node
+        for info in node.get_publishers_info_by_topic(node.resolve_topic_name('joint_states')):
+            gid = bytes(info.endpoint_gid)
+            if gid in self._warned:
+                continue
+            policy = ''
+            if info.topic_type != 'sensor_msgs/msg/JointState':
+                policy = f'TYPE ({info.topic_type})'
+            elif (info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                  and self._qos.reliability == ReliabilityPolicy.RELIABLE):
+                policy = 'RELIABILITY'
+            if policy:
+                self._warned.add(gid)
+                found.append("New publisher discovered on topic 'joint_states', offering "
+                             'incompatible QoS. No messages will be received from it. Last '
+                             f'incompatible policy: {policy}')
+        return found
+
+    def destroy(self) -> None:
+        """Destroy the subscriptions (each once nothing uses it)."""
+        for sub in self.handles():
+            sub.destroy_when_not_in_use()
+
+
 class NativeJointStates:
     """The joint_states subscription of ``node`` on the compiled callback, or Unavailable."""
 
     def __init__(self, node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
-                 inputs: Sequence[Input] = ()) -> None:
+                 inputs: Sequence[Input] = (), kernel: Any = None,
+                 subscriptions: Optional[Subscriptions] = None) -> None:
         self._rcl = rcl = rcl_ffi.bind()
-        self._k = k = native_build.kernel(native_build.choose())
+        self._k = k = kernel or native_build.kernel(native_build.choose())
         # The kernel's constants against the ctypes declarations, before anything is made.
         layout = (ctypes.sizeof(rcl_ffi.SerializedMessage), rcl_ffi.RECEIVED_OFFSET)
         if layout != (k.SLOT_BYTES, 8):
@@ -97,15 +167,12 @@ class NativeJointStates:
         # rmw writes a whole rmw_message_info_t here: room to spare for a larger one.
         self._info = ctypes.create_string_buffer(4 * ctypes.sizeof(rcl_ffi.MessageInfo))
         self._slot_swap = rcl_ffi.SerializedMessage()
-        self._sub = self._subscribe(JointState, 'joint_states', qos)
+        # Adopted from AwaitingBuild (kept if this fails), or made here (destroyed if it does).
+        self._owns = subscriptions is None
+        self._subs = subs = subscriptions or Subscriptions(node, qos, inputs)
         # The other inputs through the same ring, so that Python applies every topic in the
         # order its messages were taken (an acceleration sent before a state is used for it).
-        self._inputs = [(self._subscribe(i.msg_type, i.topic, i.qos), i) for i in inputs[:3]]
-        # No QoS-event handlers: waiting on this reader's events in a wait set wakes on every
-        # message the callback takes (measured: a busy executor thread). The graph is checked
-        # instead, in the diagnostics thread (:meth:`check_publishers`).
-        self._qos = qos
-        self._warned: set = set()
+        self._sub, self._inputs = subs.joint_states, subs.inputs
         a = rcl.addr
         for word, value in ((k.F_TAKE, a['take']), (k.F_PUBLISH, a['publish']),
                             (k.F_TRYLOCK, a['trylock']), (k.F_UNLOCK, a['unlock']),
@@ -125,22 +192,19 @@ class NativeJointStates:
         self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
         self._thread.start()
         try:
-            for sub in [self._sub] + [sub for sub, _ in self._inputs]:
+            if not self._owns:
+                self.sync()   # from the layout AwaitingBuild answered: what waits is fast
+            # rmw calls the callback at once for the messages already waiting (AwaitingBuild's).
+            for sub in subs.handles():
                 rcl.set_callback(sub.pointer, k.on_joint_states.address, _address(T))
-        except rcl_ffi.Unavailable:
+        except Exception:
             self.close()
             raise
-
-    def _subscribe(self, msg_type: Any, topic: str, qos: QoSProfile) -> Any:
-        check_is_valid_msg_type(msg_type)
-        node = self._node
-        with node.handle:
-            return _rclpy.Subscription(node.handle, msg_type, topic, qos.get_c_qos_profile())
 
     @property
     def topics(self) -> List[str]:
         """Return the input topics this path subscribes (joint_states first)."""
-        return ['joint_states'] + [i.topic for _, i in self._inputs]
+        return self._subs.topics
 
     # ------------------------------------------------------------------ counters
     def counts(self) -> Tuple[int, int, Optional[float]]:
@@ -166,30 +230,8 @@ class NativeJointStates:
         return int(self._table[self._k.C_PUBLISH_FAILED])
 
     def check_publishers(self) -> List[str]:
-        """
-        Return a warning for each new joint_states publisher this subscription cannot hear.
-
-        What rclpy's default QoS-event handlers say: a best-effort publisher (this reader is
-        reliable), or another message type.
-        """
-        found = []
-        node = self._node
-        for info in node.get_publishers_info_by_topic(node.resolve_topic_name('joint_states')):
-            gid = bytes(info.endpoint_gid)
-            if gid in self._warned:
-                continue
-            policy = ''
-            if info.topic_type != 'sensor_msgs/msg/JointState':
-                policy = f'TYPE ({info.topic_type})'
-            elif (info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-                  and self._qos.reliability == ReliabilityPolicy.RELIABLE):
-                policy = 'RELIABILITY'
-            if policy:
-                self._warned.add(gid)
-                found.append("New publisher discovered on topic 'joint_states', offering "
-                             'incompatible QoS. No messages will be received from it. Last '
-                             f'incompatible policy: {policy}')
-        return found
+        """Return a warning for each new joint_states publisher it cannot hear (Subscriptions)."""
+        return self._subs.check_publishers()
 
     # ------------------------------------------------------------------ the hot thread
     def _locked(self) -> '_Mutex':
@@ -361,7 +403,7 @@ class NativeJointStates:
         if self._stopping:
             return
         self._stopping = True
-        subs = [self._sub] + [sub for sub, _ in getattr(self, '_inputs', [])]
+        subs = self._subs.handles()
         for sub in subs:
             try:
                 self._rcl.set_callback(sub.pointer, None, 0)
@@ -378,8 +420,8 @@ class NativeJointStates:
         os.eventfd_write(self._efd, 1)
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
-        for sub in subs:
-            sub.destroy_when_not_in_use()
+        if self._owns:
+            self._subs.destroy()
         if self._thread.is_alive():
             # Still in a torque-path callback: its slot must outlive it (a leak, not a crash).
             self._logger.warning('the hot thread did not stop within 5 s; its buffers are kept')
@@ -417,11 +459,207 @@ class _Mutex:
             path._unlock(path._table_address, take)
 
 
+class AwaitingBuild:
+    """
+    The joint states answered by Python on the hot thread until the compiled callback is built.
+
+    The subscriptions are rcl's, as the compiled path's (:class:`Subscriptions`). Their
+    on-new-message callback is libc's ``eventfd_write`` itself, with the eventfd as user data:
+    rmw's ``callback(user_data, count)`` adds the count of new messages to it, so the DDS thread
+    wakes the hot thread without the GIL or a line of Python. The hot thread takes each topic's
+    next message and applies the earliest received first (ties: the other inputs before the
+    joint state, as :meth:`NativeJointStates._earliest_first` orders them), one at a time under
+    the hot lock, as the compiled path hands messages to Python.
+
+    A watcher thread waits for the build (:func:`native_build.wait_until_built`) and loads the
+    callback; then, under the hot lock (between two messages), the wake-ups stop, the messages
+    taken and not yet applied are applied, and the same subscriptions go to a
+    :class:`NativeJointStates` with its fast context made from the last layout answered, whose
+    callback rmw calls at once for what waits in the queue: no message is lost, taken twice or
+    answered out of turn, and the node calls ``switched(native)``. If the build fails, this
+    answers for the rest of the run and says why.
+    """
+
+    def __init__(self, node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
+                 inputs: Sequence[Input], child: Any,
+                 switched: Callable[[NativeJointStates], None]) -> None:
+        self._rcl = rcl_ffi.bind()
+        self._node, self._path, self._qos, self.hot_lock = node, path, qos, hot_lock
+        self._logger = node.get_logger()
+        self._switched = switched
+        self.native: Optional[NativeJointStates] = None
+        self._why = ''
+        self._since = time.monotonic()
+        self._subs = subs = Subscriptions(node, qos, inputs)
+        self._order: List[Tuple[Any, Any, Callable[[bytes], None]]] = [
+            (sub, i.msg_type, i.handle) for sub, i in subs.inputs]
+        self._order.append((subs.joint_states, JointState, path.joint_state))
+        self._taken: List[Optional[Tuple[int, bytes]]] = [None] * len(self._order)
+        """Per topic of _order: (received [ns], bytes) of a message taken, not yet applied."""
+        self._efd = _eventfd()
+        self._stop = threading.Event()
+        self._switch_lock = threading.Lock()
+        self._thread = threading.Thread(target=self._run, name='invdyn_hot', daemon=True)
+        self._thread.start()
+        try:
+            self._wake_on_messages()
+        except rcl_ffi.Unavailable:
+            self.close()
+            raise
+        threading.Thread(target=self._await, args=(child,), name='invdyn_build_watch',
+                         daemon=True).start()
+
+    def _wake_on_messages(self) -> None:
+        # eventfd_write(int fd, uint64_t value) called as rmw's void (*)(const void *, size_t):
+        # on x86-64 and aarch64 both arguments travel in the first two registers, the int being
+        # the low 32 bits of the first; the int return value is left unread.
+        for sub in self._subs.handles():
+            self._rcl.set_callback(sub.pointer, self._rcl.addr['notify'], self._efd)
+
+    def _clear_wake_ups(self) -> None:
+        for sub in self._subs.handles():
+            try:
+                self._rcl.set_callback(sub.pointer, None, 0)
+            except rcl_ffi.Unavailable:
+                pass
+
+    def summary(self) -> str:
+        """Return the diagnostics' 'hot path' value while Python answers."""
+        if self._why:
+            return f'python (the compiled callback is not running: {self._why})'
+        return (f'python until the compiled callback is built (waiting for '
+                f'{time.monotonic() - self._since:.0f} s)')
+
+    def check_publishers(self) -> List[str]:
+        """Return a warning for each new joint_states publisher it cannot hear (Subscriptions)."""
+        return self._subs.check_publishers()
+
+    # ------------------------------------------------------------------ the hot thread
+    def _run(self) -> None:
+        while True:
+            try:
+                os.eventfd_read(self._efd)
+            except OSError:
+                return
+            try:
+                while not self._stop.is_set():
+                    with self.hot_lock:
+                        if self._stop.is_set() or not self._apply_next(take=True):
+                            break
+            except Exception as err:  # noqa: B902 - a bug must not end the hot thread
+                self._logger.error(f'joint state handling failed: {err!r}')
+
+    def _apply_next(self, take: bool) -> bool:
+        """Apply the earliest received message (taking each topic's next); False if none."""
+        taken = self._taken
+        if take:
+            for index, (sub, msg_type, _) in enumerate(self._order):
+                if taken[index] is None:
+                    message = sub.take_message(msg_type, True)
+                    if message is not None:
+                        taken[index] = (int(message[1].get('received_timestamp') or 0),
+                                        message[0])
+        ready = [index for index, message in enumerate(taken) if message is not None]
+        if not ready:
+            return False
+        first = min(ready, key=lambda index: taken[index][0])
+        buf = taken[first][1]
+        taken[first] = None
+        self._order[first][2](buf)
+        return True
+
+    # ------------------------------------------------------------------ the switch
+    def _await(self, child: Any) -> None:
+        why = native_build.wait_until_built(child, self._stop)
+        kernel = None
+        if why is None:
+            try:
+                kernel = native_build.import_kernel()
+            except Exception as err:  # noqa: B902 - built elsewhere, not loadable here
+                why = f'built, but it does not load: {type(err).__name__}: {err}'
+        if why == 'stopped':
+            return
+        native = None
+        with self._switch_lock:
+            if self._stop.is_set():
+                return
+            if kernel is not None:
+                with self.hot_lock:
+                    native = self._switch(kernel)
+                    if native is not None:
+                        # Under the hot lock: a model installed meanwhile syncs the new path.
+                        self._switched(native)
+            if native is None:
+                self._why = self._why or why or 'it does not start'
+                self._logger.warning(f'hot path: python for the rest of this run ({self._why})')
+                return
+        self._thread.join(timeout=5.0)
+        if not self._thread.is_alive():
+            os.close(self._efd)
+
+    def _switch(self, kernel: Any) -> Optional[NativeJointStates]:
+        """Hand the subscriptions to the compiled callback between two messages (hot lock)."""
+        self._clear_wake_ups()
+        while self._apply_next(take=False):   # what was taken goes before what waits
+            pass
+        try:
+            native = NativeJointStates(self._node, self._path, self._qos, self.hot_lock,
+                                       kernel=kernel, subscriptions=self._subs)
+        except Exception as err:  # noqa: B902 - keep answering here, say why
+            self._why = f'the native path failed to start: {type(err).__name__}: {err}'
+            self._wake_on_messages()
+            os.eventfd_write(self._efd, 1)   # what arrived meanwhile
+            return None
+        self._stop.set()
+        os.eventfd_write(self._efd, 1)
+        self.native = native
+        return native
+
+    def close(self) -> None:
+        """Stop the watcher and the hot thread; destroy the subscriptions unless handed over."""
+        with self._switch_lock:
+            self._stop.set()
+        if self.native is not None:
+            return   # the subscriptions and the hot thread's work are the native path's now
+        self._clear_wake_ups()
+        os.eventfd_write(self._efd, 1)
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
+        self._subs.destroy()
+        if not self._thread.is_alive():
+            os.close(self._efd)
+
+
+def _eventfd() -> int:
+    """Return a new eventfd, never descriptor 0 (rcl takes a null user data for none)."""
+    fd = os.eventfd(0)
+    if fd == 0:
+        other = os.dup(fd)
+        os.close(fd)
+        fd = other
+    return fd
+
+
 def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Lock,
-           inputs: Sequence[Input] = ()) -> Optional[NativeJointStates]:
-    """Return the native subscription, or None (logged) where this process cannot run it."""
+           inputs: Sequence[Input] = (),
+           switched: Optional[Callable[[NativeJointStates], None]] = None,
+           ) -> Union[NativeJointStates, AwaitingBuild, None]:
+    """
+    Return the native subscription, or None (logged) where this process cannot run it.
+
+    While the callback is being built (and ``switched`` given): an :class:`AwaitingBuild` that
+    answers until it is, then calls ``switched`` with the native subscription.
+    """
     try:
         return NativeJointStates(node, path, qos, hot_lock, inputs)
+    except native_build.NotBuilt as err:
+        node.get_logger().warning(f'hot path: python ({err})')
+        if switched is None:
+            return None
+        try:
+            return AwaitingBuild(node, path, qos, hot_lock, inputs, err.child, switched)
+        except rcl_ffi.Unavailable as other:
+            node.get_logger().warning(f'hot path: python, for the rest of this run ({other})')
     except rcl_ffi.Unavailable as err:
         node.get_logger().warning(f'hot path: python ({err})')
     except Exception as err:  # noqa: B902 - another numba or rclpy: run, on the Python path
@@ -430,4 +668,4 @@ def create(node: Any, path: TorquePath, qos: QoSProfile, hot_lock: threading.Loc
     return None
 
 
-__all__: List[str] = ['Input', 'NativeJointStates', 'create']
+__all__: List[str] = ['AwaitingBuild', 'Input', 'NativeJointStates', 'Subscriptions', 'create']

@@ -141,6 +141,7 @@ class InverseDynamicsNode(Node):
         # executor's hold this lock around them (node/native_path.py).
         self.hot_lock = threading.Lock()
         self._native: Optional[native_path.NativeJointStates] = None
+        self._awaiting: Optional[native_path.AwaitingBuild] = None
         self.observer = None
         if settings.observer_enabled:
             self.observer = self.path.observer = ObserverPath(self._publish_observer)
@@ -236,13 +237,20 @@ class InverseDynamicsNode(Node):
             topic = self._settings.gravity_topic
             if topic:
                 inputs.append(native_path.Input(topic, Vector3Stamped, qos, self._gravity_bytes))
-            self._native = native_path.create(self, path, stream, self.hot_lock, inputs)
+            made = native_path.create(self, path, stream, self.hot_lock, inputs,
+                                      self._switched)
+            if isinstance(made, native_path.AwaitingBuild):
+                self._awaiting = made
+            else:
+                self._native = made
         self.get_logger().info(f'hot path: {"native" if self._native else "python"}')
         if self._native is not None:
             self.activity.native = self._native.counts
             return []
         self.hot_path = 'python'
         self.activity.native = None
+        if self._awaiting is not None:
+            return []
         return [
             self.create_subscription(JointState, 'joint_states', path.joint_state, stream,
                                      callback_group=self.hot_group, raw=True),
@@ -259,7 +267,23 @@ class InverseDynamicsNode(Node):
         if native is not None:
             native.sync()
 
+    def _switched(self, native: native_path.NativeJointStates) -> None:
+        """Run the compiled path from now on (AwaitingBuild's watcher thread, at the switch)."""
+        self._native = native
+        self.activity.native = native.counts
+        self.hot_path = 'native'
+        if self.observer is not None:
+            for topic, listened in self.observer.listening.items():
+                native.listening(topic, listened)
+        self.get_logger().info('hot path: native (the compiled callback is built: the '
+                               'subscriptions moved to it, no state lost or answered twice)')
+        if self._freeze_gc:
+            lean.trim_compiler()   # the callback is loaded now
+
     def _close_native(self) -> None:
+        awaiting, self._awaiting = self._awaiting, None
+        if awaiting is not None:
+            awaiting.close()   # waits for a switch under way, which sets _native
         native, self._native = self._native, None
         if native is not None:
             native.close()
@@ -512,7 +536,7 @@ class InverseDynamicsNode(Node):
         if stop is not None:
             stop.set()
             self._diag_thread.join()
-        if getattr(self, '_native', None) is not None:
+        if getattr(self, '_native', None) or getattr(self, '_awaiting', None):
             self._close_native()
         self.stop_builds()
         super().destroy_node()
@@ -535,16 +559,17 @@ class InverseDynamicsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         native = self._native
-        if native is not None:
-            for text in native.check_publishers():
+        subscriptions = native or self._awaiting
+        if subscriptions is not None:
+            for text in subscriptions.check_publishers():
                 self.get_logger().warning(text)
         now = time.monotonic()
         name = self.get_fully_qualified_name()
         status = self.activity.status(name, self.config, now)
         inputs_status(status, self.path, self._settings, now)
         text = self.hot_path
-        if native is not None:
-            text = native.summary()
+        if subscriptions is not None:
+            text = subscriptions.summary()
         status.values.append(KeyValue(key='hot path', value=text))
         updates = self._settings.description_updates
         if self._update_refused:

@@ -5,20 +5,30 @@ invdyn_node as a process: what keeps the Python hot path, over real DDS.
 The ``hot_path`` parameter (``python``), or its developer default ``INVDYN_HOT_PATH=python``,
 asks for it; ``NUMBA_DISABLE_JIT=1`` leaves no compiled callback to run. Each way the node says
 'hot path: python' and answers; a bad value stops it, naming the parameter.
-A callback not built yet (an empty numba cache) is built by a child while the node answers on
-the Python path; the next start runs it.
+A callback not built yet (a numba cache without it) is built by a child while the node answers on
+the Python path, and the running node switches to it.
 """
 import fcntl
+import hashlib
 import os
+from pathlib import Path
+import shutil
 import subprocess
 import sys
+import threading
 import time
 
+from invdyn_ros.bag.bagio import joint_state_cdr
 from invdyn_ros.live.procs import ros_env, VENV_BIN
 from invdyn_ros.node import native_build
 from node_harness import ARM, NAMES, Q
 import numpy as np
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 from test_node_process import CONFIG, params_file, Peer, start, stop
 
 
@@ -61,22 +71,113 @@ def test_bad_environment_value_stops_the_node(name, value, said):
     assert said in run.stderr + run.stdout, run.stderr
 
 
-def test_unbuilt_callback_is_built_in_the_background(ros_context, tmp_path, model,
-                                                     native_only):
-    """An empty numba cache: torques at once on the Python path, a child builds the callback."""
+def cache_without_callback(cache: Path) -> None:
+    """
+    Fill ``cache`` (a ``$NUMBA_CACHE_DIR``) with this tree's cached kernels, the callback left out.
+
+    numba names a source directory's cache there ``<dir name>_<sha1 of its absolute path>``. If
+    that ever changes, the node compiles its kernels itself: slower, the test the same.
+    """
+    for source in Path(native_build.KERNEL).parents[1].rglob('__pycache__'):
+        directory = source.parent
+        target = cache / f'{directory.name}_{hashlib.sha1(str(directory).encode()).hexdigest()}'
+        for path in source.iterdir():
+            if path.suffix in ('.nbi', '.nbc') and not path.name.startswith('native_kernel'):
+                target.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(path, target / path.name)
+
+
+class Lines:
+    """The lines a process writes on a pipe, read by a thread (the pipe never fills)."""
+
+    def __init__(self, pipe) -> None:
+        self.lines: list = []
+        self._thread = threading.Thread(target=self._read, args=(pipe,), daemon=True)
+        self._thread.start()
+
+    def _read(self, pipe) -> None:
+        for line in pipe:
+            self.lines.append(line)
+
+    def has(self, text: str) -> bool:
+        return any(text in line for line in list(self.lines))
+
+    def text(self) -> str:
+        self._thread.join(timeout=5.0)
+        return ''.join(self.lines)
+
+
+SWITCHED = 'hot path: native (the compiled callback is built'
+
+
+def test_a_running_node_switches_to_the_callback_once_built(ros_context, tmp_path, model,
+                                                            native_only):
+    """
+    No built callback: Python answers, a child builds it, the running node switches over.
+
+    At 1 kHz from before the build finishes to after the switch, every state (a different θ, θ̇
+    each) is answered exactly once, with the torque of its own θ, θ̇.
+    """
     cache = tmp_path / 'numba'
-    ns = f'/native_build{os.getpid()}'
-    answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
-    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
-    assert 'hot path: python (the compiled callback is not built yet' in log, log
-    marker = cache / native_build.marker().name
-    deadline = time.monotonic() + 300.0
-    while not marker.exists() and time.monotonic() < deadline:
-        time.sleep(0.5)
-    assert marker.exists(), 'the child never finished building the callback'
-    answer, log = first_answer_and_log(ns, tmp_path, ros_context, NUMBA_CACHE_DIR=str(cache))
-    np.testing.assert_allclose(answer.effort, model.gravity_torques(Q), rtol=0, atol=1e-12)
-    assert 'hot path: native' in log and 'hot path: python' not in log, log
+    cache_without_callback(cache)
+    ns = f'/native_switch{os.getpid()}'
+    proc = start(ns, CONFIG, params_file(tmp_path / 'desc.yaml', robot_description=ARM),
+                 NUMBA_CACHE_DIR=str(cache))
+    log, out = Lines(proc.stderr), Lines(proc.stdout)
+    node = rclpy.create_node('invdyn_switch_peer', context=ros_context, namespace=ns)
+    deep = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
+    answers: list = []
+    node.create_subscription(JointState, 'feedforward_torques', answers.append, deep, raw=True)
+    pub = node.create_publisher(JointState, 'joint_states', deep)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    rng = np.random.default_rng(7)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not answers:   # stamp 0: the first state, answered once the node is up
+            assert proc.poll() is None and time.monotonic() < deadline, 'no first answer'
+            pub.publish(joint_state_cdr(0, NAMES, Q, np.zeros(len(Q))))
+            time.sleep(0.05)
+        assert not log.has(SWITCHED), 'switched before the stream: nothing tested'
+        sent = {}
+        k, start_time, switched_at = 0, time.monotonic(), None
+        deadline = start_time + 300.0
+        while switched_at is None or k < switched_at + 2000:
+            assert time.monotonic() < deadline, 'the callback was never built and switched to'
+            k += 1
+            q, v = Q + rng.uniform(-0.3, 0.3, len(Q)), rng.uniform(-1.0, 1.0, len(Q))
+            sent[k * 1_000_000] = (q, v)
+            pub.publish(joint_state_cdr(k * 1_000_000, NAMES, q, v))
+            if switched_at is None and log.has(SWITCHED):
+                switched_at = k
+            time.sleep(max(0.0, start_time + k * 1e-3 - time.monotonic()))
+        settle = time.monotonic() + 10.0
+        while len(answers) < len(sent) + 1 and time.monotonic() < settle:
+            time.sleep(0.1)
+    finally:
+        executor.shutdown()
+        spinner.join(timeout=5.0)
+        node.destroy_node()
+        rc, _, _ = stop(proc, 2)
+    text = log.text() + out.text()
+    assert rc == 0, text
+    assert 'hot path: python (the compiled callback is not built yet' in text, text
+    assert switched_at > 100, 'the Python path answered too few states before the switch'
+    got = [deserialize_message(raw, JointState) for raw in answers]
+    stamps = [a.header.stamp.sec * 1_000_000_000 + a.header.stamp.nanosec for a in got]
+    got = [answer for stamp, answer in zip(stamps, got) if stamp]   # not the start's
+    stamps = [stamp for stamp in stamps if stamp]
+    stamps_sent = sorted(sent)
+    assert len(stamps) == len(set(stamps)), 'a state was answered twice'
+    missing = sorted(set(stamps_sent) - set(stamps))
+    assert not missing, f'{len(missing)} states not answered, first {missing[:5]}'
+    for stamp, answer in zip(stamps, got):
+        q, v = sent[stamp]
+        np.testing.assert_allclose(answer.effort, model.inverse_dynamics(q, v, 0 * q),
+                                   rtol=0, atol=1e-9, err_msg=f'state {stamp} ns')
+    assert stamps == sorted(stamps), 'states answered out of turn'
 
 
 def test_a_second_background_build_leaves_it_to_the_first(tmp_path):

@@ -43,13 +43,21 @@ def test_states_left_in_rcl_when_the_ring_was_full_are_answered(ros_context, nat
             depth=2 * native_path.RING, reliability=ReliabilityPolicy.RELIABLE))
         h.wait(lambda: deep.get_subscription_count() > 0, 'the deep writer matched')
         before = _handled(h)
+        k = native._k
+        taken = int(native._table[k.C_TAKEN])
         with h.node.hot_lock:                     # Python busy: what it must answer waits
-            for _ in range(native_path.RING + extra):
+            for i in range(native_path.RING + extra):
                 # With velocities: another layout, so each goes to the ring, in order.
                 msg = JointState(name=NAMES, position=Q, velocity=[0.1] * len(NAMES))
                 msg.header.stamp.sec, msg.header.stamp.nanosec = h.next_stamp()
                 deep.publish(msg)
-            k = native._k
+                if i % 50 == 49:
+                    # In step with the callback: one starved by the other threads for longer
+                    # than rcl's queue lasts (STREAM_DEPTH messages) would see the oldest
+                    # dropped by DDS (KEEP_LAST), and the ring would never fill.
+                    sent = min(i + 1, native_path.RING)
+                    h.wait(lambda: int(native._table[k.C_TAKEN]) - taken >= sent,
+                           'the callback to take the states sent', timeout=BUILD_TIMEOUT)
             # A loaded machine delivers the burst slowly (seen: over 5 s in a CI run).
             h.wait(lambda: int(native._table[k.R_BLOCKED]) == 1, 'the ring to fill',
                    timeout=BUILD_TIMEOUT)
