@@ -29,6 +29,8 @@ TERMS: Tuple[str, ...] = ('inertial', 'coriolis', 'gravity', 'tip_wrench', 'fric
 """The names ``feedforward_terms`` may hold; the default is all of them."""
 FRICTION_VELOCITIES = ('measured', 'desired')
 """The values of ``friction_velocity``."""
+RNEA_VELOCITY, RNEA_ACCELERATION, RNEA_WRENCH = 1, 2, 4
+"""Bits of :attr:`Terms.rnea_inputs`: the RNEA is given θ̇ (coriolis), θ̈_d (inertial), F_tip."""
 
 
 def terms_problem(names: Any) -> str:
@@ -97,6 +99,23 @@ class Terms:
             if self.inertial and np.any(armature):
                 self.armature = np.array(armature)
             self.friction = friction
+        # The same sum as one RNEA and one joint-terms pass on prepared arrays, for compiled
+        # callers (invdyn_node's native path): θ̇, θ̈ and the wrench masked as above, the RNEA
+        # of the model or (without gravity) of its twin, then armature·θ̈ (θ̈ masked) and, when
+        # friction is wanted, τ_f at the measured θ̇: ``kernel_arrays``, ``rnea_inputs``.
+        jt = model.kernel_arrays()[2]
+        if jt is not None and 'friction' not in on:
+            from invdyn_ros.core.kernels.layout import COULOMB, OFFSET, VISCOUS
+            jt = jt.copy()
+            jt[:, [COULOMB, VISCOUS, OFFSET]] = 0.0
+        rnea_model = model if 'gravity' in on else self.twin
+        assert rnea_model is not None   # without gravity the twin is built above
+        fb, ctx, _ = rnea_model.kernel_arrays()
+        self.kernel_arrays: Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]] = (fb, ctx, jt)
+        """(bodies, context, joint terms or None): ``RobotModel.kernel_arrays`` for these terms."""
+        self.rnea_inputs = (RNEA_VELOCITY * self.coriolis + RNEA_ACCELERATION * self.inertial
+                            + RNEA_WRENCH * self.tip_wrench)
+        """Which of θ̇, θ̈_d and F_tip the RNEA is given (RNEA_* bits; zeros for the others)."""
 
     def torques(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, w: Optional[np.ndarray],
                 v_friction: Optional[np.ndarray]) -> np.ndarray:

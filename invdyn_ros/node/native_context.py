@@ -6,7 +6,7 @@ The words of the native path's table that describe what to answer: its *fast con
 inputs, the observer) into table words (addresses and sizes, indices of
 :mod:`invdyn_ros.node.native_kernel`) and the arrays they point at, which the caller keeps alive
 for as long as the words are in the table; None where the compiled callback must not answer
-(a trajectory, non-default feedforward_terms, a layout it cannot read). No rclpy here: ``native``
+(a trajectory, a layout it cannot read). No rclpy here: ``native``
 is the :class:`invdyn_ros.node.native_path.NativeJointStates` the words are for.
 """
 from __future__ import annotations
@@ -54,14 +54,13 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
     """
     path, k = native._path, native._k
     if (cfg is None or answered is None or answered[0] is not cfg
-            or path._traj is not None or cfg.terms is None or not cfg.terms.full):
+            or path._traj is not None or cfg.terms is None):
         return None, {}
     entry = answered[1]
     layout = entry.layout
     if layout.order != '<' or entry.take is None or not entry.answer:
         return None, {}
-    model = cfg.terms.model
-    fb, ctx, jt = model.kernel_arrays()
+    fb, ctx, jt = cfg.terms.kernel_arrays
     n, nb = cfg.q.size, fb.shape[0]
     keep: Dict[str, Any] = {
         'expect': np.frombuffer(bytes(answered[2]), np.uint8).copy(),
@@ -89,6 +88,7 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         k.X_OUTIDX: _address(keep['outidx']), k.X_NOUT: len(cfg.joints),
         k.X_OUT: _address(keep['out']),
         k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0,
+        k.X_TERMS: cfg.terms.rnea_inputs,
         k.X_ELIM: 0 if cfg.limits is None else _address(cfg.limits.limit),
         k.X_ECLAMP: int(cfg.limits is not None and cfg.limits.clamp),
         k.X_ECOUNT: 0 if cfg.limits is None else _address(cfg.limits.exceeded),

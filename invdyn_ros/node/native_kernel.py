@@ -62,9 +62,13 @@ import numpy as np
  X_ELIM, X_ECLAMP, X_ECOUNT,
  # rcl_take's answers other than a message or "none waiting"
  C_TAKE_ERRORS,
- TABLE_SIZE) = range(144)
+ # feedforward_terms: which of θ̇, θ̈_d and F_tip the RNEA is given (terms.RNEA_* bits)
+ X_TERMS,
+ TABLE_SIZE) = range(145)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
+RNEA_VELOCITY, RNEA_ACCELERATION, RNEA_WRENCH = np.uint64(1), np.uint64(2), np.uint64(4)
+"""X_TERMS' bits, those of invdyn_ros.live.terms (checked at start by native_path)."""
 W_NONE, W_TIP, W_PYTHON = 0, 1, 2
 """X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one Python must re-express."""
 CLOCK_MONOTONIC = 1
@@ -226,17 +230,22 @@ def _answer(T, slot, now) -> bool:
         for k in range(n):
             if not np.isfinite(tau_m[k]):
                 return False   # Python answers it and reports the effort
-    a = carray(_f64(T[X_A] if now <= T[X_A_UNTIL] else T[X_AZERO]), (n,))
+    # The terms left out of feedforward_terms are zeros into the RNEA (live.terms.Terms).
+    terms = T[X_TERMS]
+    a = carray(_f64(T[X_A] if (now <= T[X_A_UNTIL] and (terms & RNEA_ACCELERATION) != _ZERO)
+                    else T[X_AZERO]), (n,))
     mode = T[X_W_MODE]
     held = now <= T[X_W_UNTIL]
     if mode == W_PYTHON and held:
         return False
-    w = carray(_f64(T[X_W] if (mode == W_TIP and held) else T[X_WZERO]), (6,))
+    w = carray(_f64(T[X_W] if (mode == W_TIP and held and (terms & RNEA_WRENCH) != _ZERO)
+                    else T[X_WZERO]), (6,))
+    v_rnea = v if (terms & RNEA_VELOCITY) != _ZERO else carray(_f64(T[X_AZERO]), (n,))
     nb = _n(T[X_NB])
     fb = carray(_f64(T[X_FB]), (nb, _n(T[X_FBW])))
     ctx = carray(_f64(T[X_CTX]), (_n(T[X_NCTX]),))
     tau = carray(_f64(T[X_TAU]), (n,))
-    _rnea_body(fb, ctx, q, v, a, w, tau, carray(_f64(T[X_R]), (nb, 3, 3)),
+    _rnea_body(fb, ctx, q, v_rnea, a, w, tau, carray(_f64(T[X_R]), (nb, 3, 3)),
                carray(_f64(T[X_P]), (nb, 3)), carray(_f64(T[X_VS]), (nb, 6)),
                carray(_f64(T[X_VD]), (nb, 6)), carray(_f64(T[X_F]), (nb, 6)),
                carray(_f64(T[X_PS]), (6,)))

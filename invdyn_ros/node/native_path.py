@@ -6,7 +6,7 @@ The subscription is rcl's (created through rclpy's C binding, not added to any e
 its on-new-message callback is :data:`invdyn_ros.node.native_kernel.on_joint_states`. Per joint
 state no Python runs, no thread wakes and nothing allocates while the *fast context* holds: the
 configuration in use with the layout of the last message Python answered the plain way (every
-model joint named, little-endian), no trajectory, all feed-forward terms, the held accelerations
+model joint named, little-endian), no trajectory, any feed-forward terms, the held accelerations
 and tip wrench copied in with their deadlines, the observer's arrays (:mod:`native_context`).
 Everything else — the first message of a layout, a refusal, a trajectory, a partial state — is
 queued in a ring of taken messages and answered by
@@ -29,7 +29,7 @@ import threading
 import time
 from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 
-from invdyn_ros.live import observer as obs_mod
+from invdyn_ros.live import observer as obs_mod, terms
 from invdyn_ros.live.layouts import joint_state_entry, Refusal
 from invdyn_ros.live.torque_path import TorquePath
 from invdyn_ros.node import native_build, native_context, rcl_ffi
@@ -143,6 +143,10 @@ class NativeJointStates:
             raise rcl_ffi.Unavailable(f'rcutils_uint8_array_t of {layout[0]} bytes and '
                                       f'received_timestamp at byte {layout[1]}: the callback '
                                       f'reads {k.SLOT_BYTES} and 8')
+        bits = tuple(int(b) for b in (k.RNEA_VELOCITY, k.RNEA_ACCELERATION, k.RNEA_WRENCH))
+        if bits != (terms.RNEA_VELOCITY, terms.RNEA_ACCELERATION, terms.RNEA_WRENCH):
+            raise rcl_ffi.Unavailable(f'the callback was built with the feed-forward terms '
+                                      f'bits {bits}, not those of live.terms')
         self._node, self._path, self.hot_lock = node, path, hot_lock
         self._logger = node.get_logger()
         self._table = T = np.zeros(k.TABLE_SIZE, np.uint64)

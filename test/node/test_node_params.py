@@ -259,3 +259,53 @@ def test_runtime_swap_under_traffic(arm, files):
         kinds.append('old' if is_old else 'new')
     assert set(kinds) == {'old', 'new'}
     assert kinds[-1] == 'new'
+
+
+W = np.array([0.4, -0.3, 0.2, 5.0, -2.0, 8.0])
+"""F_tip = (m [N m], f [N]) in tool0."""
+
+
+def separate_terms(model: RobotModel) -> dict:
+    """Return each feed-forward term of ``model`` at Q, V, A and W, from the core's calls."""
+    plain = rigid()
+    gravity = plain.gravity_torques(Q)
+    return {'inertial': model.mass_matrix(Q) @ A,
+            'coriolis': plain.inverse_dynamics(Q, V, np.zeros(7)) - gravity,
+            'gravity': gravity,
+            'tip_wrench': plain.inverse_dynamics(Q, np.zeros(7), np.zeros(7), W) - gravity,
+            'friction': model.friction_torques(V)}
+
+
+def test_every_terms_subset_is_the_sum_of_its_terms(module_context, files, hot_path):
+    """
+    All 31 feedforward_terms subsets, set at runtime with θ̈_d and F_tip held, on each pass.
+
+    On the native pass the compiled callback answers them (its answered count grows), so it is
+    checked against the same separate terms as the Python path.
+    """
+    from invdyn_ros.live.terms import TERMS
+    from itertools import combinations
+    from node_harness import wrench_msg
+    h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP,
+                                          model_parameters_file=files[0],
+                                          acceleration_timeout=60.0, wrench_timeout=60.0))
+    try:
+        parts = separate_terms(core(files[0]))
+        with_acceleration(h, A)
+        before = h.node.activity.counts['tip_wrench']
+        h.pub_wrench.publish(wrench_msg(W, TIP))
+        h.wait(lambda: h.node.activity.counts['tip_wrench'] > before, 'the wrench accepted')
+        for size in range(1, len(TERMS) + 1):
+            for terms in combinations(TERMS, size):
+                (result,) = h.set_params(feedforward_terms=list(terms))
+                assert result.successful, result.reason
+                native = h.node.native
+                answered = native.counts()[1] if native is not None else 0
+                expected = sum(parts[name] for name in terms)
+                for _ in range(2):
+                    np.testing.assert_allclose(h.torques(NAMES, Q, V), expected, rtol=1e-12,
+                                               atol=1e-10, err_msg=str(terms))
+                if hot_path == 'native':
+                    assert native is not None and native.counts()[1] > answered, terms
+    finally:
+        h.close()
