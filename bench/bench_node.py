@@ -13,6 +13,8 @@ EventsExecutor, so that it takes little of the two cores itself. Printed, from o
    publish to receipt (the answer carries the input's stamp), and CPU per joint state, each
    process's utime + stime over its own turns divided by the states it answered; a second
    invdyn_node on the Python hot path (INVDYN_HOT_PATH=python) takes turns too, for its CPU;
+   then the node's CPU per state with a 101-point trajectory and with feedforward_terms
+   [gravity, coriolis], each in turns with the plain one-point, all-terms path;
 2. 2 kHz into the node alone, twice: the share of states answered;
 3. a reload loop: 1 kHz into the node while robot_description is set again and again through
    the parameter service (each set is answered once its model is built); the latency of states
@@ -44,6 +46,7 @@ from typing import Dict, List, Optional
 
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.bag.bagio import joint_state_cdr
+from invdyn_ros.live.terms import TERMS as ALL_TERMS
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -317,6 +320,36 @@ def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
     return {k: cpu / max(n, 1) * 1e6 for k, (n, cpu) in found.items()}
 
 
+def terms_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
+    """
+    1 kHz into the node with feedforward_terms [gravity, coriolis], in turns with all terms.
+
+    Return {'subset' | 'all': CPU per answered joint state [us]}; all terms are set at the end.
+    """
+    client = AsyncParameterClient(driver, f'{ours.namespace}/inverse_dynamics')
+    client.wait_for_services(timeout_sec=10.0)
+
+    def set_terms(names: List[str]) -> None:
+        future = client.set_parameters([Parameter('feedforward_terms', value=names)])
+        deadline = time.monotonic() + 10.0
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not (future.done() and future.result().results[0].successful):
+            raise SystemExit(f'feedforward_terms {names} not set')
+    found = {'subset': [0, 0.0], 'all': [0, 0.0]}
+    for _ in range(args.turns):
+        for label, names in (('subset', ['gravity', 'coriolis']), ('all', list(ALL_TERMS))):
+            set_terms(names)
+            drive(ours, msgs, 0.1, args.rate, measured=False)   # the first state of a model
+            settle()
+            cpu = cpu_seconds(ours.proc.pid)
+            drive(ours, msgs, args.turn_seconds, args.rate)
+            settle()
+            found[label][1] += cpu_seconds(ours.proc.pid) - cpu
+            found[label][0] += len(ours.take())
+    return {k: cpu / max(n, 1) * 1e6 for k, (n, cpu) in found.items()}
+
+
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
     """
     Drive 1 kHz into the node while robot_description is set over and over.
@@ -395,6 +428,9 @@ def report(f: dict) -> None:
     traj, one = f['trajectory']['trajectory'], f['trajectory']['one-point']
     print(f'{"  101-point trajectory [us]":28s}{traj:12.1f}{one:12.1f}{traj / one:8.2f}   '
           '(CPU per joint state: sampled / one-point path, alternating turns)')
+    subset, every = f['terms']['subset'], f['terms']['all']
+    print(f'{"  [gravity, coriolis] [us]":28s}{subset:12.1f}{every:12.1f}{subset / every:8.2f}   '
+          '(CPU per joint state: feedforward_terms subset / all terms, alternating turns)')
     print(f'{"answered":28s}{_pct(ours[1], ours[2]):>12s}{_pct(echo[1], echo[2]):>12s}'
           f'{"":8s}   {"":10s} {_pct(floor[1], floor[2]):>12s}   (of {ours[2]} sent each)')
     print(f'{"over 2 ms":28s}' + ''.join(f'{int((t[0] > 2000).sum()):12d}'
@@ -515,6 +551,7 @@ def main(argv=None) -> int:
             figures['turns'] = turns([echo, floor, ours, python], msgs, args)
             python.stop()
             figures['trajectory'] = trajectory_turns(driver, ours, msgs, args)
+            figures['terms'] = terms_turns(driver, ours, msgs, args)
             figures['fast'] = []
             for _ in range(2):
                 sent = drive(ours, msgs, args.fast_seconds, args.fast_rate)
