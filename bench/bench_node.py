@@ -306,11 +306,21 @@ def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
             accelerations=(-0.3 * np.sin(t)).tolist(), time_from_start=Duration(sec=2 * k)))
     one = JointTrajectory(joint_names=list(NAMES),
                           points=[JointTrajectoryPoint(accelerations=[0.5] * 7)])
-    found = {'trajectory': [0, 0.0], 'one-point': [0, 0.0]}
+    # Last the one-point message: the phases after this one run without inputs.
+    return cpu_turns(ours, msgs, args, [('trajectory', lambda: pub.publish(traj)),
+                                        ('one-point', lambda: pub.publish(one))])
+
+
+def cpu_turns(ours: Target, msgs, args, phases) -> Dict[str, float]:
+    """
+    1 kHz into the node in turns, each after its phase's set-up: ``phases`` [(label, set_up)].
+
+    Return {label: CPU per answered joint state [us]}.
+    """
+    found = {label: [0, 0.0] for label, _ in phases}
     for _ in range(args.turns):
-        # Last the one-point message: the phases after this one run without inputs.
-        for label, msg in (('trajectory', traj), ('one-point', one)):
-            pub.publish(msg)
+        for label, set_up in phases:
+            set_up()
             settle()
             cpu = cpu_seconds(ours.proc.pid)
             drive(ours, msgs, args.turn_seconds, args.rate)
@@ -336,18 +346,10 @@ def terms_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
             time.sleep(0.01)
         if not (future.done() and future.result().results[0].successful):
             raise SystemExit(f'feedforward_terms {names} not set')
-    found = {'subset': [0, 0.0], 'all': [0, 0.0]}
-    for _ in range(args.turns):
-        for label, names in (('subset', ['gravity', 'coriolis']), ('all', list(ALL_TERMS))):
-            set_terms(names)
-            drive(ours, msgs, 0.1, args.rate, measured=False)   # the first state of a model
-            settle()
-            cpu = cpu_seconds(ours.proc.pid)
-            drive(ours, msgs, args.turn_seconds, args.rate)
-            settle()
-            found[label][1] += cpu_seconds(ours.proc.pid) - cpu
-            found[label][0] += len(ours.take())
-    return {k: cpu / max(n, 1) * 1e6 for k, (n, cpu) in found.items()}
+        drive(ours, msgs, 0.1, args.rate, measured=False)   # the first states of a model
+
+    return cpu_turns(ours, msgs, args, [('subset', lambda: set_terms(['gravity', 'coriolis'])),
+                                        ('all', lambda: set_terms(list(ALL_TERMS)))])
 
 
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
