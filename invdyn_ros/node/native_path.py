@@ -242,19 +242,12 @@ class NativeJointStates:
         return _Mutex(self)
 
     def _run(self) -> None:
-        while True:
-            try:
-                os.eventfd_read(self._efd)
-            except OSError:
-                return
-            if self._stopping:
-                return
-            try:
-                with self.hot_lock:
-                    self._drain_events()
-                self._drain()
-            except Exception as err:  # noqa: B902 - a bug must not end the hot thread
-                self._logger.error(f'joint state handling failed: {err!r}')
+        _serve(self._efd, lambda: self._stopping, self._answer, self._logger)
+
+    def _answer(self) -> None:
+        with self.hot_lock:
+            self._drain_events()
+        self._drain()
 
     def _drain(self) -> None:
         T, k, cap = self._table, self._k, RING
@@ -540,18 +533,13 @@ class AwaitingBuild:
 
     # ------------------------------------------------------------------ the hot thread
     def _run(self) -> None:
-        while True:
-            try:
-                os.eventfd_read(self._efd)
-            except OSError:
-                return
-            try:
-                while not self._stop.is_set():
-                    with self.hot_lock:
-                        if self._stop.is_set() or not self._apply_next(take=True):
-                            break
-            except Exception as err:  # noqa: B902 - a bug must not end the hot thread
-                self._logger.error(f'joint state handling failed: {err!r}')
+        _serve(self._efd, self._stop.is_set, self._answer, self._logger)
+
+    def _answer(self) -> None:
+        while not self._stop.is_set():
+            with self.hot_lock:
+                if self._stop.is_set() or not self._apply_next(take=True):
+                    return
 
     def _apply_next(self, take: bool) -> bool:
         """Apply the earliest received message (taking each topic's next); False if none."""
@@ -598,7 +586,9 @@ class AwaitingBuild:
                 self._logger.warning(f'hot path: python for the rest of this run ({self._why})')
                 return
         self._thread.join(timeout=5.0)
-        if not self._thread.is_alive():
+        if self._thread.is_alive():
+            self._logger.warning('the Python hot thread did not stop within 5 s of the switch')
+        else:
             os.close(self._efd)
 
     def _switch(self, kernel: Any) -> Optional[NativeJointStates]:
@@ -632,6 +622,26 @@ class AwaitingBuild:
         self._subs.destroy()
         if not self._thread.is_alive():
             os.close(self._efd)
+
+
+def _serve(efd: int, stopped: Callable[[], bool], answer: Callable[[], None],
+           logger: Any) -> None:
+    """
+    Run a hot thread: wait for the eventfd, then ``answer()``; return once ``stopped()``.
+
+    An exception is logged and the thread goes on: a bug must not end the answers.
+    """
+    while True:
+        try:
+            os.eventfd_read(efd)
+        except OSError:
+            return
+        if stopped():
+            return
+        try:
+            answer()
+        except Exception as err:  # noqa: B902 - a bug must not end the hot thread
+            logger.error(f'joint state handling failed: {err!r}')
 
 
 def _eventfd() -> int:

@@ -151,11 +151,13 @@ def test_a_running_node_switches_to_the_callback_once_built(ros_context, tmp_pat
             sent[k * 1_000_000] = (q, v)
             pub.publish(joint_state_cdr(k * 1_000_000, NAMES, q, v))
             if switched_at is None and log.has(SWITCHED):
-                switched_at = k
+                switched_at, switch_time = k, time.monotonic()
             time.sleep(max(0.0, start_time + k * 1e-3 - time.monotonic()))
         settle = time.monotonic() + 10.0
         while len(answers) < len(sent) + 1 and time.monotonic() < settle:
             time.sleep(0.1)
+        # Past the 5 s the watcher gives the Python hot thread to end after the switch.
+        time.sleep(max(0.0, switch_time + 6.0 - time.monotonic()))
     finally:
         executor.shutdown()
         spinner.join(timeout=5.0)
@@ -165,6 +167,7 @@ def test_a_running_node_switches_to_the_callback_once_built(ros_context, tmp_pat
     assert rc == 0, text
     assert 'hot path: python (the compiled callback is not built yet' in text, text
     assert switched_at > 100, 'the Python path answered too few states before the switch'
+    assert 'did not stop' not in text, text   # the Python hot thread ends at the switch
     got = [deserialize_message(raw, JointState) for raw in answers]
     stamps = [a.header.stamp.sec * 1_000_000_000 + a.header.stamp.nanosec for a in got]
     got = [answer for stamp, answer in zip(stamps, got) if stamp]   # not the start's
