@@ -54,11 +54,16 @@ class Robot:
     def __init__(self, peer: Peer) -> None:
         self.peer, self.sent, self.stop = peer, [], threading.Event()
         self.answered: set = set()
+        # A writer that keeps a second of states: after a stall of this busy test process the
+        # schedule catches up in a burst, and a shallow writer would drop what the node has not
+        # acknowledged yet (the probe's loss, not the node's).
+        self.pub = peer.node.create_publisher(JointState, 'joint_states', QoSProfile(
+            depth=int(RATE), reliability=ReliabilityPolicy.RELIABLE))
         peer.node.create_subscription(
             JointState, 'feedforward_torques', self._on_answer,
             QoSProfile(depth=100_000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
         deadline = time.monotonic() + 20.0
-        while peer.pub.get_subscription_count() == 0 or len(
+        while self.pub.get_subscription_count() == 0 or len(
                 peer.node.get_publishers_info_by_topic(
                     f'{peer.node.get_namespace()}/feedforward_torques')) == 0:
             assert time.monotonic() < deadline, 'the node and the robot did not match'
@@ -76,7 +81,7 @@ class Robot:
             k += 1
             stamp = 1000 * 1_000_000_000 + k * 1_000_000
             self.sent.append(divmod(stamp, 1_000_000_000))
-            self.peer.pub.publish(joint_state_cdr(stamp, NAMES, Q))
+            self.pub.publish(joint_state_cdr(stamp, NAMES, Q))
             self.stop.wait(max(0.0, start + k * period - time.monotonic()))
 
 
