@@ -13,8 +13,10 @@ EventsExecutor, so that it takes little of the two cores itself. Printed, from o
    publish to receipt (the answer carries the input's stamp), and CPU per joint state, each
    process's utime + stime over its own turns divided by the states it answered; a second
    invdyn_node on the Python hot path (INVDYN_HOT_PATH=python) takes turns too, for its CPU;
-   then the node's CPU per state with a 101-point trajectory and with feedforward_terms
-   [gravity, coriolis], each in turns with the plain one-point, all-terms path;
+   then the node's CPU per state with a 101-point trajectory (feedforward_state measured and
+   desired), with a tip wrench in link5's frame (against one in tip_link) and with
+   feedforward_terms [gravity, coriolis], each in turns with the plain one-point, all-terms
+   path;
 2. 2 kHz into the node alone, twice: the share of states answered;
 3. a reload loop: 1 kHz into the node while robot_description is set again and again through
    the parameter service (each set is answered once its model is built); the latency of states
@@ -42,7 +44,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 from geometry_msgs.msg import WrenchStamped
 from invdyn_ros.bag.bagio import joint_state_cdr
@@ -283,12 +285,29 @@ def turns(targets: List[Target], msgs, args) -> dict:
     return {k: (np.array(v[0]), len(v[0]), v[1], v[2]) for k, v in found.items()}
 
 
+def parameter_setter(driver, ours: Target, msgs, args) -> Callable[[str, Any], None]:
+    """Return set(name, value): a parameter of the node set, then its first states driven."""
+    client = AsyncParameterClient(driver, f'{ours.namespace}/inverse_dynamics')
+    client.wait_for_services(timeout_sec=10.0)
+
+    def set_parameter(name: str, value: Any) -> None:
+        future = client.set_parameters([Parameter(name, value=value)])
+        deadline = time.monotonic() + 10.0
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not (future.done() and future.result().results[0].successful):
+            raise SystemExit(f'{name} {value} not set')
+        drive(ours, msgs, 0.1, args.rate, measured=False)   # the first states of a model
+    return set_parameter
+
+
 def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
     """
     1 kHz into the node holding a 101-point quintic trajectory (sampled per state).
 
-    In turns alternating with a one-point message (held, then stale: today's path); return
-    {'trajectory' | 'one-point': CPU per answered joint state [us]}.
+    In turns: the trajectory with feedforward_state measured, then desired, then a one-point
+    message (held, then stale: today's path); return {'trajectory' | 'desired' | 'one-point':
+    CPU per answered joint state [us]}. feedforward_state is measured at the end.
     """
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -306,9 +325,17 @@ def trajectory_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
             accelerations=(-0.3 * np.sin(t)).tolist(), time_from_start=Duration(sec=2 * k)))
     one = JointTrajectory(joint_names=list(NAMES),
                           points=[JointTrajectoryPoint(accelerations=[0.5] * 7)])
+    set_parameter = parameter_setter(driver, ours, msgs, args)
+
+    def held(state: str, msg) -> Callable[[], None]:
+        def set_up() -> None:
+            set_parameter('feedforward_state', state)
+            pub.publish(msg)
+        return set_up
     # Last the one-point message: the phases after this one run without inputs.
-    return cpu_turns(ours, msgs, args, [('trajectory', lambda: pub.publish(traj)),
-                                        ('one-point', lambda: pub.publish(one))])
+    return cpu_turns(ours, msgs, args, [('trajectory', held('measured', traj)),
+                                        ('desired', held('desired', traj)),
+                                        ('one-point', held('measured', one))])
 
 
 def cpu_turns(ours: Target, msgs, args, phases) -> Dict[str, float]:
@@ -336,20 +363,38 @@ def terms_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
 
     Return {'subset' | 'all': CPU per answered joint state [us]}; all terms are set at the end.
     """
-    client = AsyncParameterClient(driver, f'{ours.namespace}/inverse_dynamics')
-    client.wait_for_services(timeout_sec=10.0)
+    set_parameter = parameter_setter(driver, ours, msgs, args)
+    return cpu_turns(ours, msgs, args, [
+        ('subset', lambda: set_parameter('feedforward_terms', ['gravity', 'coriolis'])),
+        ('all', lambda: set_parameter('feedforward_terms', list(ALL_TERMS)))])
 
-    def set_terms(names: List[str]) -> None:
-        future = client.set_parameters([Parameter('feedforward_terms', value=names)])
-        deadline = time.monotonic() + 10.0
-        while not future.done() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if not (future.done() and future.result().results[0].successful):
-            raise SystemExit(f'feedforward_terms {names} not set')
-        drive(ours, msgs, 0.1, args.rate, measured=False)   # the first states of a model
 
-    return cpu_turns(ours, msgs, args, [('subset', lambda: set_terms(['gravity', 'coriolis'])),
-                                        ('all', lambda: set_terms(list(ALL_TERMS)))])
+def wrench_turns(driver, ours: Target, msgs, args) -> Dict[str, float]:
+    """
+    1 kHz into the node holding a tip wrench in link5's frame, in turns with one in tip_link.
+
+    The wrench in another link's frame is re-expressed at each state's θ. Return {'link5' |
+    'tip_link': CPU per answered joint state [us]}; wrench_timeout is 10 s meanwhile, its
+    default (0.1 s) after, when the last wrench is long stale.
+    """
+    from geometry_msgs.msg import WrenchStamped
+    pub = driver.create_publisher(WrenchStamped, f'{ours.namespace}/tip_wrench', QOS)
+    deadline = time.monotonic() + 10.0
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    set_parameter = parameter_setter(driver, ours, msgs, args)
+    set_parameter('wrench_timeout', 10.0)
+
+    def held(frame: str) -> Callable[[], None]:
+        def set_up() -> None:
+            msg = WrenchStamped()
+            msg.header.frame_id = frame
+            msg.wrench.force.x, msg.wrench.force.z, msg.wrench.torque.y = 5.0, -3.0, 0.4
+            pub.publish(msg)
+        return set_up
+    found = cpu_turns(ours, msgs, args, [('link5', held('link5')), ('tip_link', held(''))])
+    set_parameter('wrench_timeout', 0.1)
+    return found
 
 
 def reload_loop(driver, ours: Target, msgs, seconds: float) -> tuple:
@@ -427,9 +472,15 @@ def report(f: dict) -> None:
                            ('latency max [us]', 100, ' ' * 10)):
         x, y, z = (np.percentile(t[0], p) for t in (ours, echo, floor))
         print(f'{name:28s}{x:12.1f}{y:12.1f}{x / y:8.2f}   {limit} {z:12.1f}')
-    traj, one = f['trajectory']['trajectory'], f['trajectory']['one-point']
-    print(f'{"  101-point trajectory [us]":28s}{traj:12.1f}{one:12.1f}{traj / one:8.2f}   '
-          '(CPU per joint state: sampled / one-point path, alternating turns)')
+    one = f['trajectory']['one-point']
+    for label, key in (('  101-point trajectory [us]', 'trajectory'),
+                       ('  feedforward_state desired', 'desired')):
+        traj = f['trajectory'][key]
+        print(f'{label:28s}{traj:12.1f}{one:12.1f}{traj / one:8.2f}   '
+              '(CPU per joint state: sampled / one-point path, alternating turns)')
+    link, tip = f['wrench']['link5'], f['wrench']['tip_link']
+    print(f'{"  wrench in link5 [us]":28s}{link:12.1f}{tip:12.1f}{link / tip:8.2f}   '
+          '(CPU per joint state: re-expressed at each state / in tip_link, alternating turns)')
     subset, every = f['terms']['subset'], f['terms']['all']
     print(f'{"  [gravity, coriolis] [us]":28s}{subset:12.1f}{every:12.1f}{subset / every:8.2f}   '
           '(CPU per joint state: feedforward_terms subset / all terms, alternating turns)')
@@ -554,6 +605,7 @@ def main(argv=None) -> int:
             python.stop()
             figures['trajectory'] = trajectory_turns(driver, ours, msgs, args)
             figures['terms'] = terms_turns(driver, ours, msgs, args)
+            figures['wrench'] = wrench_turns(driver, ours, msgs, args)
             figures['fast'] = []
             for _ in range(2):
                 sent = drive(ours, msgs, args.fast_seconds, args.fast_rate)

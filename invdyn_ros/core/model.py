@@ -20,6 +20,7 @@ from invdyn_ros.core.kernels import crba
 from invdyn_ros.core.kernels import dynamics as dyn
 from invdyn_ros.core.kernels import joint_terms
 from invdyn_ros.core.kernels import regressor as reg
+from invdyn_ros.core.kernels import sampling
 from invdyn_ros.core.kernels.jitcache import ensure_fresh_cache
 from invdyn_ros.core.kernels.layout import ARMATURE, INV_SCALE, N_TERMS, pack_bodies, pack_context
 from invdyn_ros.core.kernels.status import (
@@ -699,6 +700,13 @@ class RobotModel(VelocityTerms):
         self.inverse_dynamics(Q, Q, Q)
         big = np.zeros((BATCH_KERNEL_MIN,) + self._shape)
         self.inverse_dynamics(big, big, big)
+        if self._tip_link is not None:
+            self.wrench_to_tip(q, np.zeros(6), self._tip_link)
+        # Not a model's call, but the node's per-state trajectory sample (live.inputs), with
+        # the argument types it is called with there.
+        one = np.zeros(1)
+        sampling.sample_trajectory(np.zeros(2), np.zeros((1, 6, 3)), np.zeros((2, 3, 1)), 0, 0,
+                                   0, np.zeros(1, np.int64), True, one, one.copy(), one.copy())
         self.mass_matrix(q)
         self.mass_matrix(Q)
         self.regressor(q, q, q)
@@ -765,15 +773,14 @@ class RobotModel(VelocityTerms):
                              + ('' if single else f' or ({Q.shape[0]}, 6)'))
         if not np.all(np.isfinite(w)):
             raise StateError('wrench_to_tip: wrench contains NaN or inf')
+        if single:  # the compiled kernel invdyn_node's joint-state callback calls too
+            nb = self._fb.shape[0]
+            out = np.empty(6)
+            dyn.wrench_to_tip_one(self._fb, Q[0], *self._frame(frame), *self._frame(
+                self._tip_link), np.ascontiguousarray(w), np.empty((nb, 3, 3)),
+                np.empty((nb, 3)), np.empty((nb, 4, 4)), np.empty((2, 4, 4)), out)
+            return out
         T_base_frame, T_base_tip = self._poses(Q, frame), self._poses(Q, self._tip_link)
-        if single:  # per message in the node: small-array numpy only (einsum/cross cost more)
-            R_f, R_t = T_base_frame[0, :3, :3], T_base_tip[0, :3, :3]
-            R = R_f.T @ R_t
-            p = R_f.T @ (T_base_tip[0, :3, 3] - T_base_frame[0, :3, 3])
-            m, f = w[:3], w[3:]
-            moment = m - np.array([p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2],
-                                   p[0] * f[1] - p[1] * f[0]])
-            return np.concatenate((R.T @ moment, R.T @ f))
         W = np.broadcast_to(w, (Q.shape[0], 6))
         T = np.linalg.inv(T_base_frame) @ T_base_tip
         R, p = T[:, :3, :3], T[:, :3, 3]

@@ -7,8 +7,9 @@ per joint state:
 
 - :class:`TrajectoryInput`, a multi-point JointTrajectory on ``desired_accelerations`` made a
   :class:`invdyn_ros.live.trajectory.Trajectory` over the model joints it names, and
-  :func:`sample_one`, the per-joint-state sample (a bisection and one Horner sum, the same
-  arithmetic as ``Trajectory.sample``, without its array machinery);
+  :func:`sample_into`, the per-joint-state sample (a bisection and one polynomial sum,
+  compiled: the function invdyn_node's compiled callback calls too), with
+  :func:`desired_use`, which of the sampled state the torques use;
 - :class:`JointHold`, the latest position and velocity of each model joint outside ``joints``
   seen on ``joint_states`` (receipt time.monotonic() [s]), for messages that lack them;
 - :func:`gravity_in_base`, a geometry_msgs/Vector3Stamped checked and re-expressed in base_link.
@@ -18,12 +19,11 @@ receipt (time.time_ns(), the system clock ROS stamps use by default).
 """
 from __future__ import annotations
 
-from bisect import bisect_right
 import dataclasses
 import math
 import struct
 import time
-from typing import Any, List, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, NamedTuple, Optional, Sequence, Tuple, Union
 
 from invdyn_ros.live import cdr
 from invdyn_ros.live import terms as terms_mod
@@ -70,16 +70,21 @@ class TrajectoryInput(NamedTuple):
     base_model: Any
     traj: Trajectory
     dst: np.ndarray
-    times: List[float]
-    first: Sample
-    last: Sample
+    """(m,) int64: the model joint of each trajectory joint."""
     has_state: bool
     end_ns: int
     """The stamp of the last point [ns]."""
-    full: bool
-    """Whether ``dst`` is every model joint in model order (plain copies, no scatter)."""
     qva: np.ndarray
     """(K-1, 6, 3 m): per segment, the coefficients of dt^0..dt^5 in [q | v | a]."""
+    ends: np.ndarray
+    """(2, 3, m): (q, v, a) held before the first point and after the last (zeros: not given)."""
+
+    def stale_ns(self, timeout: float) -> int:
+        """Return the stamp [ns] after which it is stale (``timeout`` [s] past its last point)."""
+        return min(self.end_ns + round(timeout * NS), _INT64_MAX)
+
+
+_INT64_MAX = 2 ** 63 - 1
 
 
 def _qva(traj: Trajectory) -> np.ndarray:
@@ -96,6 +101,11 @@ def _qva(traj: Trajectory) -> np.ndarray:
     return np.ascontiguousarray(out.reshape(c.shape[0], 6, -1))
 
 
+def _held(sample: Sample, m: int) -> np.ndarray:
+    """Return a held Sample as (3, m) rows q, v, a (zeros where not given)."""
+    return np.array([np.zeros(m) if x is None else x for x in sample])
+
+
 def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: np.ndarray,
                     base_model: Any, n: int) -> Union[TrajectoryInput, Rejection]:
     """Return the trajectory of a multi-point message (layout ``tr``) for ``n`` model joints."""
@@ -108,61 +118,41 @@ def read_trajectory(buf: bytes, tr: cdr.TrajectoryLayout, src: np.ndarray, dst: 
     traj = build(stamp_ns(buf, tr.layout), times.tolist(), *given)
     if isinstance(traj, Rejection):
         return traj
-    t = traj.t.tolist()
     # The held states before the first point and after the last, sampled once.
-    before = traj.start_ns + math.floor(t[0] * NS) - NS
-    return TrajectoryInput(base_model, traj, dst, t, traj.sample(before),
-                           traj.sample(traj.end_ns + NS), traj.has_state, traj.end_ns,
-                           bool(dst.size == n and np.all(dst == np.arange(n))), _qva(traj))
+    m = dst.size
+    before = traj.start_ns + math.floor(float(traj.t[0]) * NS) - NS
+    ends = np.array([_held(traj.sample(before), m), _held(traj.sample(traj.end_ns + NS), m)])
+    return TrajectoryInput(base_model, traj, np.ascontiguousarray(dst, np.int64),
+                           traj.has_state, traj.end_ns, _qva(traj), ends)
 
 
-def sample_one(ti: TrajectoryInput, stamp: int) -> Sample:
-    """Return the desired state at ``stamp`` [ns] (arrays (m,), as ``Trajectory.sample``)."""
-    traj, t = ti.traj, ti.times
-    tau = (stamp - traj.start_ns) / NS
-    if tau < t[0] or len(t) < 2:
-        return ti.first
-    if tau >= t[-1]:
-        return ti.last
-    seg = bisect_right(t, tau) - 1
-    dt = tau - t[seg]
-    # q, v and a at once: (dt^0..dt^5) · qva[seg], one (6,) @ (6, 3m) product instead of a
-    # Horner sum per quantity (fewer numpy calls; equal to Trajectory.sample's to rounding).
-    d2 = dt * dt
-    d3 = d2 * dt
-    qva = np.dot(np.array((1.0, dt, d2, d3, d3 * dt, d3 * d2)), ti.qva[seg])
-    m = qva.size // 3
-    if traj.rule == 'derivatives':
-        return Sample(None, None if ti.first.v is None else qva[m:2 * m], qva[2 * m:])
-    return Sample(qva[:m], qva[m:2 * m], qva[2 * m:])
-
-
-def sample_into(ti: TrajectoryInput, stamp: int, timeout: float, desired: bool,
+def sample_into(ti: TrajectoryInput, stamp: int, timeout: float, state: bool,
                 held_a: np.ndarray, a_zero: np.ndarray, q: np.ndarray,
                 v: np.ndarray) -> np.ndarray:
     """
     Return θ̈_d (n,) of ``ti`` at ``stamp`` [ns] written into ``held_a`` (``a_zero`` if stale).
 
-    With ``desired`` and a trajectory with positions and velocities, its q_d and v_d overwrite
-    ``q`` and ``v`` (n,) at the joints it names; the other joints keep the measured state.
+    With ``state`` (a trajectory with positions and velocities: :func:`desired_use`), its q_d
+    and v_d overwrite ``q`` and ``v`` (n,) at the joints it names; the other joints keep
+    theirs. The compiled sample every caller uses (core.kernels.sampling).
     """
-    if stamp > ti.end_ns + round(timeout * NS):  # as Trajectory.stale, in Python ints
-        return a_zero
-    qd, vd, ad = sample_one(ti, stamp)
-    if not (desired and ti.has_state):
-        qd = vd = None
-    if ti.full:
-        np.copyto(held_a, ad)
-        if qd is not None and vd is not None:
-            np.copyto(q, qd)
-            np.copyto(v, vd)
+    # Imported here: numba loads with the first model, not with the node's modules.
+    from invdyn_ros.core.kernels.sampling import sample_trajectory
+    if sample_trajectory(ti.traj.t, ti.qva, ti.ends, ti.traj.start_ns, ti.stale_ns(timeout),
+                         stamp, ti.dst, state, held_a, q, v):
         return held_a
-    held_a.fill(0.0)
-    held_a[ti.dst] = ad
-    if qd is not None and vd is not None:
-        q[ti.dst] = qd
-        v[ti.dst] = vd
-    return held_a
+    return a_zero
+
+
+def desired_use(settings: Any, ti: TrajectoryInput) -> Tuple[bool, bool]:
+    """
+    Return (θ, θ̇ are q_d, v_d; friction is evaluated at v_d) for a held trajectory.
+
+    feedforward_state and friction_velocity 'desired' need a trajectory with positions and
+    velocities; without them both fall back to the measured state.
+    """
+    return (settings.feedforward_state == 'desired' and ti.has_state,
+            settings.friction_velocity == 'desired' and ti.has_state)
 
 
 class JointHold:

@@ -168,11 +168,11 @@ class TorquePath:
         """
         Return (θ̈_d, θ, θ̇, θ̇_f) for the torques: the trajectory at the joint state's stamp.
 
-        With feedforward_state 'desired', θ and θ̇ are q_d and v_d in buffers of their own:
-        ``q`` and ``v`` (cfg.q, cfg.v) keep the measured state for what follows the publish.
-        θ̇_f is the velocity friction is evaluated at (friction_velocity), None for θ̇ itself:
-        v_d with 'desired' (the measured v where the trajectory is stale or has no velocities),
-        the measured v with 'measured'.
+        θ and θ̇ are q_d and v_d with feedforward_state 'desired' (inputs.desired_use), in
+        buffers of their own: ``q`` and ``v`` (cfg.q, cfg.v) keep the measured state for what
+        follows the publish. θ̇_f is the velocity friction is evaluated at (friction_velocity),
+        None for θ̇ itself. Where the trajectory is stale the measured state stands in for the
+        desired one.
         """
         ti = self._traj
         assert ti is not None
@@ -180,23 +180,20 @@ class TorquePath:
             return cfg.a_zero, q, v, None
         settings = cfg.settings
         stamp = inputs.stamp_ns(buf, layout)
-        desired = settings.feedforward_state == 'desired' and ti.has_state
-        friction_desired = settings.friction_velocity == 'desired'
-        sampled_v = desired or (friction_desired and ti.has_state)
-        if sampled_v:
-            qv = self._desired_qv
-            if qv is None or qv[0].size != q.size:
-                qv = self._desired_qv = (np.empty(q.size), np.empty(q.size))
-            np.copyto(qv[0], q)
-            np.copyto(qv[1], v)
-            a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, True, cfg.held_a,
-                                   cfg.a_zero, qv[0], qv[1])
-            if desired:
-                return a, qv[0], qv[1], None if friction_desired else v
-            return a, q, v, qv[1]
-        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, False, cfg.held_a,
-                               cfg.a_zero, q, v)
-        return a, q, v, None
+        state, friction = inputs.desired_use(settings, ti)
+        if not (state or friction):
+            return inputs.sample_into(ti, stamp, settings.acceleration_timeout, False,
+                                      cfg.held_a, cfg.a_zero, q, v), q, v, None
+        qv = self._desired_qv
+        if qv is None or qv[0].size != q.size:
+            qv = self._desired_qv = (np.empty(q.size), np.empty(q.size))
+        np.copyto(qv[0], q)
+        np.copyto(qv[1], v)
+        a = inputs.sample_into(ti, stamp, settings.acceleration_timeout, True, cfg.held_a,
+                               cfg.a_zero, qv[0], qv[1])
+        q_used, v_used = qv if state else (q, v)
+        v_friction = qv[1] if friction else v
+        return a, q_used, v_used, None if v_friction is v_used else v_friction
 
     def _wrench_at_tip(self, cfg: Config, q: np.ndarray, frame: str,
                        w: np.ndarray) -> Optional[np.ndarray]:

@@ -6,7 +6,7 @@ The words of the native path's table that describe what to answer: its *fast con
 inputs, the observer) into table words (addresses and sizes, indices of
 :mod:`invdyn_ros.node.native_kernel`) and the arrays they point at, which the caller keeps alive
 for as long as the words are in the table; None where the compiled callback must not answer
-(a trajectory, a layout it cannot read). No rclpy here: ``native``
+(a layout it cannot read, an observer not started). No rclpy here: ``native``
 is the :class:`invdyn_ros.node.native_path.NativeJointStates` the words are for.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ import ctypes
 import math
 from typing import Any, Dict, Optional, Tuple
 
-from invdyn_ros.live import observer as obs_mod
+from invdyn_ros.live import inputs, observer as obs_mod
 from invdyn_ros.node import rcl_ffi
 import numpy as np
 
@@ -54,7 +54,7 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
     """
     path, k = native._path, native._k
     if (cfg is None or answered is None or answered[0] is not cfg
-            or path._traj is not None or cfg.terms is None):
+            or cfg.terms is None):
         return None, {}
     entry = answered[1]
     layout = entry.layout
@@ -68,10 +68,12 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         'take': np.ascontiguousarray(entry.take, np.int64),
         'inpos': np.zeros(max(entry.position.count, 1)),
         'invel': np.zeros(max(entry.velocity.count, 1)),
-        'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'azero': np.zeros(n),
+        'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'zeros': np.zeros(n),
         'wzero': np.zeros(6), 'a': np.zeros(n), 'w': np.zeros(6),
         'R': np.zeros((nb, 3, 3)), 'p': np.zeros((nb, 3)), 'Vs': np.zeros((nb, 6)),
         'Vd': np.zeros((nb, 6)), 'F': np.zeros((nb, 6)), 'Ps': np.zeros(6),
+        'qd': np.zeros(n), 'vd': np.zeros(n), 'wposes': np.zeros((nb, 4, 4)),
+        'wpair': np.zeros((2, 4, 4)), 'wattip': np.zeros(6),
         'fb': fb, 'ctx': ctx, 'jt': jt,
         'outidx': np.ascontiguousarray(cfg.out_index, np.int64),
         'out': np.zeros(len(cfg.joints)),
@@ -94,10 +96,11 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         k.X_ECOUNT: 0 if cfg.limits is None else _address(cfg.limits.exceeded),
     }
     for name, word in (('inpos', k.X_INPOS), ('invel', k.X_INVEL), ('q', k.X_Q),
-                       ('v', k.X_V), ('tau', k.X_TAU), ('azero', k.X_AZERO),
+                       ('v', k.X_V), ('tau', k.X_TAU), ('zeros', k.X_ZEROS),
                        ('wzero', k.X_WZERO), ('a', k.X_A), ('w', k.X_W), ('R', k.X_R),
                        ('p', k.X_P), ('Vs', k.X_VS), ('Vd', k.X_VD), ('F', k.X_F),
-                       ('Ps', k.X_PS)):
+                       ('Ps', k.X_PS), ('qd', k.X_QDES), ('vd', k.X_VDES),
+                       ('wposes', k.X_WPOSES), ('wpair', k.X_WPAIR), ('wattip', k.X_WATTIP)):
         words[word] = _address(keep[name])
     keep['cfg'] = cfg
     words[k.X_NREC] = entry.record.size
@@ -190,21 +193,44 @@ def held_inputs(native: Any, keep: Dict[str, Any]) -> Dict[int, int]:
     """
     Copy the held θ̈_d and tip wrench into ``keep``'s arrays; return their words.
 
-    The caller holds the mutex once the callback can see those arrays.
+    And the held trajectory's: its own arrays (kept in ``keep``), read as they are. The caller
+    holds the mutex once the callback can see those arrays.
     """
     path, k, cfg = native._path, native._k, keep['cfg']
-    words = {k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0}
+    words = {k.X_A_UNTIL: 0, k.X_W_MODE: k.W_NONE, k.X_W_UNTIL: 0, k.X_TRAJ: 0}
     settings = cfg.settings
     acc = path._acc
     if acc is not None and acc[1] is cfg.base_model:
         np.copyto(keep['a'], acc[2])
         words[k.X_A_UNTIL] = _deadline(acc[0], settings.acceleration_timeout)
+    traj = path._traj
+    keep['traj'] = traj
+    if traj is not None and traj.base_model is cfg.base_model:
+        state, friction = inputs.desired_use(settings, traj)
+        words.update({
+            k.X_TRAJ: 1, k.X_TT: _address(traj.traj.t), k.X_TK: traj.traj.t.size,
+            k.X_TQVA: _address(traj.qva), k.X_TENDS: _address(traj.ends),
+            k.X_TDST: _address(traj.dst), k.X_TM: traj.dst.size,
+            k.X_TSTART: _word(traj.traj.start_ns),
+            k.X_TSTALE: _word(traj.stale_ns(settings.acceleration_timeout)),
+            k.X_TSTATE: int(state), k.X_TFRIC: int(friction)})
     wrench = path._wrench
     if wrench is not None and wrench[1] is cfg.base_model:
         words[k.X_W_UNTIL] = _deadline(wrench[0], settings.wrench_timeout)
-        if wrench[2] is None:
-            np.copyto(keep['w'], wrench[3])
-            words[k.X_W_MODE] = k.W_TIP
-        else:
-            words[k.X_W_MODE] = k.W_PYTHON
+        np.copyto(keep['w'], wrench[3])
+        words[k.X_W_MODE] = k.W_TIP
+        if wrench[2] is not None:   # re-expressed at each state's θ, as wrench_to_tip does
+            model = cfg.model
+            (frame_body, frame), (tip_body, tip) = (model.link_frame(wrench[2]),
+                                                    model.link_frame(model.tip_link))
+            keep['wframe'], keep['wtip'] = (np.ascontiguousarray(frame, float),
+                                            np.ascontiguousarray(tip, float))
+            words.update({k.X_W_MODE: k.W_FRAME, k.X_WFBODY: _word(frame_body),
+                          k.X_WFRAME: _address(keep['wframe']), k.X_WTBODY: _word(tip_body),
+                          k.X_WTIP: _address(keep['wtip'])})
     return words
+
+
+def _word(value: int) -> int:
+    """Return an int64 [ns] as the table's uint64 word (two's complement: the callback's int64)."""
+    return value & (2 ** 64 - 1)

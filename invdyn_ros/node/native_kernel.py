@@ -8,21 +8,25 @@ below): rcl/libc function addresses, handles, a ring of taken messages, counters
 context* Python writes (:mod:`invdyn_ros.node.native_path`). For each message it takes the CDR
 bytes; if the context is on, nothing is waiting in the ring and the message matches the
 context's layout byte for byte (length and structural spans, as ``cdr.Layout.matches``), it
-gathers θ, θ̇, runs the same compiled RNEA (and joint terms) as ``RobotModel.inverse_dynamics``,
-writes the answer into its own template (stamp and efforts) and publishes the bytes. Anything
-else — another layout, NaN/inf, an overflow, a wrench that must be re-expressed — goes to the
+gathers θ, θ̇ (with a held trajectory: samples it at the state's stamp; with a held wrench in
+another link's frame: re-expresses it at θ), runs the same compiled RNEA (and joint terms) as
+``RobotModel.inverse_dynamics``, writes the answer into its own template (stamp and efforts)
+and publishes the bytes. Anything else — another layout, NaN/inf, an overflow — goes to the
 ring untouched, and Python answers or refuses it as it would any other, in arrival order. All
 of it runs under a pthread mutex that Python takes to change the context, so a message sees one
 context whole (old model or new, never a mix); the callback only ever *tries* the mutex
-(:func:`pump`). Nothing here allocates or touches the GIL.
+(:func:`pump`). Nothing here allocates or touches the GIL. The compiled functions it shares
+with the Python path (the RNEA, the joint terms, the trajectory sample, the wrench
+re-expression, the observer) are core kernels, called by both.
 
 Units as ``inverse_dynamics``: θ [rad | m], θ̇ [rad/s | m/s], θ̈ [rad/s² | m/s²], τ [N m | N];
 times are CLOCK_MONOTONIC nanoseconds (Python's time.monotonic).
 """
 from invdyn_ros.core.kernels.coriolis import OK
-from invdyn_ros.core.kernels.dynamics import _rnea_body
+from invdyn_ros.core.kernels.dynamics import _rnea_body, wrench_to_tip_one
 from invdyn_ros.core.kernels.joint_terms import add_one
 from invdyn_ros.core.kernels.momentum import observer_into
+from invdyn_ros.core.kernels.sampling import sample_trajectory
 from invdyn_ros.core.kernels.wrench import wrench_into
 from llvmlite import ir
 from numba import carray, cfunc, njit, types
@@ -36,7 +40,7 @@ import numpy as np
  C_TAKEN, C_ANSWERED, C_LAST_NS, C_PUBLISH_FAILED,
  X_ON, X_SIZE, X_EXPECT, X_SPANS, X_NSPANS,
  X_POS, X_NPOS, X_VEL, X_NVEL, X_TAKE, X_N, X_INPOS, X_INVEL,
- X_Q, X_V, X_TAU, X_AZERO, X_WZERO,
+ X_Q, X_V, X_TAU, X_ZEROS, X_WZERO,
  X_FB, X_NB, X_FBW, X_CTX, X_NCTX, X_JT, X_JTW,
  X_R, X_P, X_VS, X_VD, X_F, X_PS,
  X_A, X_A_UNTIL, X_W, X_W_MODE, X_W_UNTIL,
@@ -64,14 +68,22 @@ import numpy as np
  C_TAKE_ERRORS,
  # feedforward_terms: which of θ̇, θ̈_d and F_tip the RNEA is given (terms.RNEA_* bits)
  X_TERMS,
- TABLE_SIZE) = range(145)
+ # a held trajectory (inputs.TrajectoryInput's arrays, sampled at each state's stamp): on,
+ # t, its K points, qva, ends, dst, its m joints, start and stale stamps [ns], whether θ, θ̇
+ # and the friction velocity are the desired ones (inputs.desired_use); q_d, v_d scratch
+ X_TRAJ, X_TT, X_TK, X_TQVA, X_TENDS, X_TDST, X_TM, X_TSTART, X_TSTALE, X_TSTATE, X_TFRIC,
+ X_QDES, X_VDES,
+ # a held wrench in another link's frame, re-expressed in tip_link at each state's θ: the
+ # frame's and the tip's (body, T_body_link), the poses' scratch, the wrench in tip_link
+ X_WFBODY, X_WFRAME, X_WTBODY, X_WTIP, X_WPOSES, X_WPAIR, X_WATTIP,
+ TABLE_SIZE) = range(165)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 RNEA_VELOCITY, RNEA_ACCELERATION, RNEA_WRENCH = np.uint64(1), np.uint64(2), np.uint64(4)
 """X_TERMS' bits, those of invdyn_ros.live.terms (checked at start by native_path)."""
-W_NONE, W_TIP, W_PYTHON = 0, 1, 2
-"""X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one Python must re-express."""
-CLOCK_MONOTONIC = 1
+W_NONE, W_TIP, W_FRAME = 0, 1, 2
+"""X_W_MODE: no held wrench; one in tip_link until X_W_UNTIL; one in another link's frame."""
+CLOCK_REALTIME, CLOCK_MONOTONIC = 0, 1
 RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
 """rcl_take's answer when no message waits (any other non-zero one counts in C_TAKE_ERRORS)."""
 TAG_JOINT_STATES = 0
@@ -173,10 +185,15 @@ def _n(word):
 
 
 @njit(cache=True)
-def _now(T) -> np.uint64:
-    _call2(T[F_CLOCK], np.uint64(CLOCK_MONOTONIC), T[H_TIMESPEC])
+def _clock_ns(T, clock) -> np.int64:
+    _call2(T[F_CLOCK], np.uint64(clock), T[H_TIMESPEC])
     ts = carray(_i64(T[H_TIMESPEC]), (2,))
-    return np.uint64(ts[0] * 1_000_000_000 + ts[1])
+    return ts[0] * 1_000_000_000 + ts[1]
+
+
+@njit(cache=True)
+def _now(T) -> np.uint64:
+    return np.uint64(_clock_ns(T, CLOCK_MONOTONIC))
 
 
 @njit(cache=True)
@@ -232,26 +249,55 @@ def _answer(T, slot, now) -> bool:
                 return False   # Python answers it and reports the effort
     # The terms left out of feedforward_terms are zeros into the RNEA (live.terms.Terms).
     terms = T[X_TERMS]
-    a = carray(_f64(T[X_A] if (now <= T[X_A_UNTIL] and (terms & RNEA_ACCELERATION) != _ZERO)
-                    else T[X_AZERO]), (n,))
-    mode = T[X_W_MODE]
-    held = now <= T[X_W_UNTIL]
-    if mode == W_PYTHON and held:
-        return False
-    w = carray(_f64(T[X_W] if (mode == W_TIP and held and (terms & RNEA_WRENCH) != _ZERO)
-                    else T[X_WZERO]), (6,))
-    v_rnea = v if (terms & RNEA_VELOCITY) != _ZERO else carray(_f64(T[X_AZERO]), (n,))
+    zeros = carray(_f64(T[X_ZEROS]), (n,))
+    q_used, v_used, v_friction = q, v, v
+    if T[X_TRAJ] != _ZERO:   # TorquePath._sampled's rules
+        a = carray(_f64(T[X_A]), (n,))
+        q_d, v_d = carray(_f64(T[X_QDES]), (n,)), carray(_f64(T[X_VDES]), (n,))
+        q_d[:] = q
+        v_d[:] = v
+        state, friction = T[X_TSTATE] != _ZERO, T[X_TFRIC] != _ZERO
+        if not _sample(T, got, state or friction, a, q_d, v_d):
+            a = zeros
+        if state:
+            q_used, v_used = q_d, v_d
+        if friction:
+            v_friction = v_d
+    else:
+        a = carray(_f64(T[X_A]), (n,)) if now <= T[X_A_UNTIL] else zeros
+    if (terms & RNEA_ACCELERATION) == _ZERO:
+        a_rnea = zeros
+    else:
+        a_rnea = a
     nb = _n(T[X_NB])
     fb = carray(_f64(T[X_FB]), (nb, _n(T[X_FBW])))
+    mode = T[X_W_MODE]
+    w = carray(_f64(T[X_WZERO]), (6,))
+    if mode != W_NONE and now <= T[X_W_UNTIL]:
+        w = carray(_f64(T[X_W]), (6,))
+        if mode == W_FRAME:   # TorquePath._wrench_at_tip: at the θ the torques use
+            at_tip = carray(_f64(T[X_WATTIP]), (6,))
+            wrench_to_tip_one(fb, q_used, _n(T[X_WFBODY]), carray(_f64(T[X_WFRAME]), (4, 4)),
+                              _n(T[X_WTBODY]), carray(_f64(T[X_WTIP]), (4, 4)), w,
+                              carray(_f64(T[X_R]), (nb, 3, 3)), carray(_f64(T[X_P]), (nb, 3)),
+                              carray(_f64(T[X_WPOSES]), (nb, 4, 4)),
+                              carray(_f64(T[X_WPAIR]), (2, 4, 4)), at_tip)
+            for k in range(6):
+                if not np.isfinite(at_tip[k]):
+                    return False   # Python refuses it, naming the wrench
+            w = at_tip
+        if (terms & RNEA_WRENCH) == _ZERO:
+            w = carray(_f64(T[X_WZERO]), (6,))
+    v_rnea = v_used if (terms & RNEA_VELOCITY) != _ZERO else zeros
     ctx = carray(_f64(T[X_CTX]), (_n(T[X_NCTX]),))
     tau = carray(_f64(T[X_TAU]), (n,))
-    _rnea_body(fb, ctx, q, v_rnea, a, w, tau, carray(_f64(T[X_R]), (nb, 3, 3)),
+    _rnea_body(fb, ctx, q_used, v_rnea, a_rnea, w, tau, carray(_f64(T[X_R]), (nb, 3, 3)),
                carray(_f64(T[X_P]), (nb, 3)), carray(_f64(T[X_VS]), (nb, 6)),
                carray(_f64(T[X_VD]), (nb, 6)), carray(_f64(T[X_F]), (nb, 6)),
                carray(_f64(T[X_PS]), (6,)))
     if T[X_JT] != _ZERO:
         # Its answer is not needed: the loop below checks all of τ, the RNEA's part included.
-        add_one(carray(_f64(T[X_JT]), (n, _n(T[X_JTW]))), a, v, tau)
+        add_one(carray(_f64(T[X_JT]), (n, _n(T[X_JTW]))), a_rnea, v_friction, tau)
     for k in range(n):
         if not np.isfinite(tau[k]):
             return False   # Python refuses it as an overflow
@@ -268,6 +314,19 @@ def _answer(T, slot, now) -> bool:
     if observe:
         _observe(T, got, q, v, tau_m)
     return True
+
+
+@njit(cache=True)
+def _sample(T, got, state, a, q, v) -> bool:
+    """Sample the held trajectory at the state's stamp (a zero stamp: now, as ROS stamps)."""
+    stamp = _stamp_ns(got)
+    if stamp == 0:
+        stamp = _clock_ns(T, CLOCK_REALTIME)
+    m, k = _n(T[X_TM]), _n(T[X_TK])
+    return sample_trajectory(
+        carray(_f64(T[X_TT]), (k,)), carray(_f64(T[X_TQVA]), (k - 1, 6, 3 * m)),
+        carray(_f64(T[X_TENDS]), (2, 3, m)), _n(T[X_TSTART]), _n(T[X_TSTALE]), stamp,
+        carray(_i64(T[X_TDST]), (m,)), state, a, q, v)
 
 
 @njit(cache=True)
@@ -465,6 +524,29 @@ def _take_all(T) -> bool:
 
 
 @njit(cache=True)
+def answer_waiting(T) -> np.int64:
+    """
+    Answer the joint state at the ring's tail on the fast context (the caller holds the mutex).
+
+    Python calls it before it handles the ring's next message: a state that queued behind one
+    Python answered (or refused) is the callback's again once the context covers it. Return 0:
+    not answered, Python's to handle; 1: answered and taken off the ring; 2: that, and a
+    collision onset waits to be published.
+    """
+    head, tail, cap = T[R_HEAD], T[R_TAIL], T[R_CAP]
+    if head == tail or T[X_ON] == _ZERO:
+        return 0
+    if carray(_u8(T[R_TAGS]), (_n(cap),))[tail % cap] != TAG_JOINT_STATES:
+        return 0
+    events = T[E_HEAD]
+    if not _answer(T, T[R_SLOTS] + (tail % cap) * np.uint64(SLOT_BYTES), _now(T)):
+        return 0
+    T[R_TAIL] = tail + _ONE
+    T[C_QUEUED] -= _ONE   # counted as the callback's, not handed to Python
+    return 2 if T[E_HEAD] != events else 1
+
+
+@njit(cache=True)
 def pump(T) -> None:
     """
     Take and answer what waits, or leave it to whoever holds the mutex now.
@@ -512,3 +594,9 @@ def on_joint_states(user_data, count):
 def unlock_for_python(user_data, take):
     """Python's unlock (ctypes, the GIL released): :func:`release` of the table at user_data."""
     release(carray(_u64(user_data), (TABLE_SIZE,)), take != 0)
+
+
+@cfunc(types.int64(types.voidptr), cache=True)
+def answer_for_python(user_data):
+    """Python's :func:`answer_waiting` (ctypes, the mutex held) of the table at user_data."""
+    return answer_waiting(carray(_u64(user_data), (TABLE_SIZE,)))

@@ -6,9 +6,10 @@ The subscription is rcl's (created through rclpy's C binding, not added to any e
 its on-new-message callback is :data:`invdyn_ros.node.native_kernel.on_joint_states`. Per joint
 state no Python runs, no thread wakes and nothing allocates while the *fast context* holds: the
 configuration in use with the layout of the last message Python answered the plain way (every
-model joint named, little-endian), no trajectory, any feed-forward terms, the held accelerations
-and tip wrench copied in with their deadlines, the observer's arrays (:mod:`native_context`).
-Everything else — the first message of a layout, a refusal, a trajectory, a partial state — is
+model joint named, little-endian), any feed-forward terms, the held accelerations and tip wrench
+copied in with their deadlines, the held trajectory's arrays, the observer's arrays
+(:mod:`native_context`). Everything else — the first message of a layout, a refusal, a wrench in
+another frame, a partial state — is
 queued in a ring of taken messages and answered by
 :class:`invdyn_ros.live.torque_path.TorquePath` on this module's hot thread, in arrival order,
 with the same keys, counters and warnings as the Python path. After each input Python handles,
@@ -155,6 +156,8 @@ class NativeJointStates:
         self._unlock = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_size_t)(
             k.unlock_for_python.address)
         self._take_on_unlock = False
+        self._answer_waiting = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_void_p)(
+            k.answer_for_python.address)
         self._timespec = np.zeros(2, np.int64)
         self._slots = (rcl_ffi.SerializedMessage * RING)()
         for slot in self._slots:
@@ -258,9 +261,19 @@ class NativeJointStates:
                     T[k.R_BLOCKED] = 0
                     return
                 self._earliest_first(tail, head)
-                slot = self._slots[tail % cap]
-                buf = ctypes.string_at(slot.buffer, slot.buffer_length)
-                tag = int(self._tags[tail % cap])
+                # A state queued behind one Python handled: the callback's, if it can answer it.
+                answered = self._answer_waiting(self._table_address)
+                if answered:
+                    self._freed()
+                else:
+                    slot = self._slots[tail % cap]
+                    buf = ctypes.string_at(slot.buffer, slot.buffer_length)
+                    tag = int(self._tags[tail % cap])
+            if answered:
+                if answered == 2:
+                    with self.hot_lock:
+                        self._drain_events()
+                continue
             with self.hot_lock:
                 if tag == k.TAG_JOINT_STATES:
                     self._path.joint_state(buf)
@@ -270,11 +283,16 @@ class NativeJointStates:
             # Only now is the slot free: until then the compiled path queues behind it.
             with self._locked():
                 T[k.R_TAIL] = tail + 1
-                if T[k.R_BLOCKED]:
-                    # The callback left messages in rcl's queue (the ring was full) and rcl
-                    # calls it again only for a new one: leaving the mutex takes them now.
-                    T[k.R_BLOCKED] = 0
-                    self._take_on_unlock = True
+                self._freed()
+
+    def _freed(self) -> None:
+        """After a slot is freed (the mutex held): take what the full ring left in rcl's queue."""
+        T, k = self._table, self._k
+        if T[k.R_BLOCKED]:
+            # The callback left messages in rcl's queue (the ring was full) and rcl calls it
+            # again only for a new one: leaving the mutex takes them now.
+            T[k.R_BLOCKED] = 0
+            self._take_on_unlock = True
 
     def _earliest_first(self, tail: int, head: int) -> None:
         """
@@ -314,9 +332,8 @@ class NativeJointStates:
         path = self._path
         self._carry_over(path.config)
         observer = path.observer
-        structure = (path.config, path.answered, path._traj,
-                     None if observer is None else observer.state)
-        inputs = (path._acc, path._wrench)
+        structure = (path.config, path.answered, None if observer is None else observer.state)
+        inputs = (path._acc, path._wrench, path._traj)
         key, held = tuple(map(id, structure)), tuple(map(id, inputs))
         with self._sync_lock:
             if key == self._key and held == self._held_key:

@@ -84,30 +84,74 @@ def test_sampling_equals_the_closed_form(rule):
     ti = inputs.read_trajectory(buf, tr, idx, idx, None, 7)
     assert not isinstance(ti, inputs.Rejection), ti
     assert ti.traj.rule == rule
+    assert ti.has_state == (rule != 'derivatives')
+
+    def sample(stamp):
+        """Return what the compiled per-state sample gives: q, v, a (q, v None without a state)."""
+        q, v, a = np.full(7, np.nan), np.full(7, np.nan), np.full(7, np.nan)
+        got = inputs.sample_into(ti, int(stamp), 1.0, ti.has_state, a, np.zeros(7), q, v)
+        assert got is a
+        return (q, v, a) if ti.has_state else (None, None, a)
+
     for stamp in START + rng.integers(int(0.25 * NS), 2 * NS, 200):
         t = (stamp - START) / NS
-        s = inputs.sample_one(ti, int(stamp))
-        ref = ti.traj.sample(int(stamp))
-        if rule == 'derivatives':
-            assert s.q is None and s.v is None
-            np.testing.assert_allclose(s.a, poly(coeffs, t), rtol=0, atol=1e-9)
+        q, v, a = sample(stamp)
+        ref = ti.traj.sample(int(stamp))   # the bag tools' batch sample
+        if rule != 'derivatives':
+            np.testing.assert_allclose(q, poly(coeffs, t), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(v, poly(coeffs, t, 1), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(a, poly(coeffs, t, 2), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(q, ref.q, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(v, ref.v, rtol=0, atol=1e-12)
         else:
-            np.testing.assert_allclose(s.q, poly(coeffs, t), rtol=0, atol=1e-9)
-            np.testing.assert_allclose(s.v, poly(coeffs, t, 1), rtol=0, atol=1e-9)
-            np.testing.assert_allclose(s.a, poly(coeffs, t, 2), rtol=0, atol=1e-9)
-            np.testing.assert_allclose(s.q, ref.q, rtol=0, atol=1e-12)
-            np.testing.assert_allclose(s.v, ref.v, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(s.a, ref.a, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(a, poly(coeffs, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a, ref.a, rtol=0, atol=1e-12)
+    # The batch sample of many stamps at once (the bag tools') equals the per-state one.
+    stamps = START + rng.integers(0, 3 * NS, 500)
+    batch = ti.traj.sample(stamps)
+    for i, stamp in enumerate(stamps):
+        q, v, a = sample(stamp)
+        np.testing.assert_allclose(a, batch.a[i], rtol=0, atol=1e-12)
+        if q is not None:
+            np.testing.assert_allclose(q, batch.q[i], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(v, batch.v[i], rtol=0, atol=1e-12)
     # Before the first point: the first point; after the last: last position, zero v and a.
-    before = inputs.sample_one(ti, START)
-    after = inputs.sample_one(ti, START + 3 * NS)
+    before = sample(START)
+    after = sample(START + 3 * NS)
     if rule != 'derivatives':
-        np.testing.assert_array_equal(before.q, fields['p'][0])
-        np.testing.assert_array_equal(after.q, fields['p'][-1])
-        assert not after.v.any()
-    assert not after.a.any()
+        np.testing.assert_array_equal(before[0], fields['p'][0])
+        np.testing.assert_array_equal(after[0], fields['p'][-1])
+        assert not after[1].any()
+    assert not after[2].any()
     if 'a' in given:
-        np.testing.assert_array_equal(before.a, fields['a'][0])
+        np.testing.assert_array_equal(before[2], fields['a'][0])
+    # Stale from the timeout past the last point: the zeros given, q and v untouched.
+    zeros, q, v = np.zeros(7), np.ones(7), np.ones(7)
+    end = START + 2 * NS
+    assert inputs.sample_into(ti, end + NS // 2, 0.5, True, np.ones(7), zeros, q, v) is not zeros
+    q[:], v[:] = 1.0, 1.0
+    assert inputs.sample_into(ti, end + NS // 2 + 1, 0.5, True, np.ones(7), zeros, q,
+                              v) is zeros
+    assert (q == 1).all() and (v == 1).all()
+
+
+def test_sampling_scatters_to_the_joints_named():
+    """A trajectory over some model joints, in another order: the others zero, or kept."""
+    names = [NAMES[5], NAMES[1]]
+    times = np.array([0.0, 1.0])
+    buf = traj_msg(names, times, p=np.array([[0.0, 0.0], [1.0, 2.0]]),
+                   v=np.array([[0.0, 0.0], [1.0, 2.0]]))
+    tr = cdr.joint_trajectory(buf)
+    ti = inputs.read_trajectory(buf, tr, np.arange(2), np.array([5, 1]), None, 7)
+    assert not isinstance(ti, inputs.Rejection), ti
+    q, v, a = np.full(7, 9.0), np.full(7, 9.0), np.full(7, 9.0)
+    inputs.sample_into(ti, START + NS // 2, 1.0, True, a, np.zeros(7), q, v)
+    ref = ti.traj.sample(START + NS // 2)
+    np.testing.assert_array_equal(q[[5, 1]], ref.q)
+    np.testing.assert_array_equal(v[[5, 1]], ref.v)
+    np.testing.assert_array_equal(a[[5, 1]], ref.a)
+    others = [0, 2, 3, 4, 6]
+    assert (q[others] == 9.0).all() and (v[others] == 9.0).all() and not a[others].any()
 
 
 def test_torque_path_answers_the_sampled_state_against_pinocchio():

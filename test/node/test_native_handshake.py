@@ -195,3 +195,17 @@ def test_rcl_is_the_library_rclpy_runs_on():
         if low <= take < high and len(fields) > 5:
             files.add(os.path.basename(fields[5]))
     assert files and all(f.startswith('librcl.so') for f in files), files
+
+
+def test_each_table_word_has_one_name():
+    """
+    Name every index below TABLE_SIZE once.
+
+    A name listed twice silently takes the later index (seen: an array of n values under the
+    RNEA's (nb, 6) scratch, a corrupted heap).
+    """
+    import re
+    words = {name: value for name, value in vars(k).items()
+             if re.fullmatch(r'[FHRCXE]_[A-Z0-9_]+', name) and isinstance(value, int)}
+    assert sorted(words.values()) == list(range(k.TABLE_SIZE)), sorted(
+        name for name in words if list(words.values()).count(words[name]) > 1)

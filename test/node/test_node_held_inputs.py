@@ -12,6 +12,7 @@ from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from invdyn_ros import ModelParameters, RobotModel
+from native_support import compiled
 from node_harness import ARM, Harness, NAMES, overrides, Q
 import numpy as np
 from pin_oracle import assert_close, PinOracle, random_states, urdf_text
@@ -64,8 +65,18 @@ def model():
     return RobotModel.from_urdf_string(ARM)
 
 
+def compiled_since(h: Harness, hot_path: str):
+    """Return a function: how many torques the compiled callback published since this call."""
+    if hot_path != 'native':
+        return lambda: None
+    before = compiled(h)
+    return lambda: compiled(h) - before
+
+
 @pytest.mark.parametrize('state', ['measured', 'desired'])
-def test_trajectory_sampled_at_each_stamp_against_pinocchio(module_context, model, state):
+def test_trajectory_sampled_at_each_stamp_against_pinocchio(module_context, model, state,
+                                                            hot_path):
+    """On the native pass the compiled callback samples it (all but a layout's first state)."""
     h = Harness(module_context, overrides(robot_description=ARM, feedforward_state=state))
     try:
         oracle = PinOracle(ARM, model.joint_names)
@@ -83,6 +94,7 @@ def test_trajectory_sampled_at_each_stamp_against_pinocchio(module_context, mode
                'the trajectory accepted')
         start = START[0] * NS
         sent = []
+        since = compiled_since(h, hot_path)
         for _ in range(25):  # random stamps, in random order, inside the trajectory
             stamp_ns = start + int(rng.integers(int(0.2 * NS), int(1.2 * NS)))
             q, v, _ = random_states(rng, ARM, model.joint_names)
@@ -96,6 +108,7 @@ def test_trajectory_sampled_at_each_stamp_against_pinocchio(module_context, mode
                    else oracle.inverse_dynamics(q, v, ad))
             assert_close(np.array(h.answers[stamp].effort), ref, 1e-8, f'{state}, t={t:.3f}')
         assert not h.node.activity.rejected
+        assert since() in (None, len(sent) - 1, len(sent)), since()
         if state == 'desired':
             # Accelerations only: the measured state, and the diagnostics say so.
             h.pub_acc.publish(trajectory(NAMES, [0.0, 1.0], a=[np.zeros(7), np.ones(7)]))
@@ -236,7 +249,8 @@ joints:
 
 @pytest.mark.parametrize('state, friction', [('measured', 'desired'), ('desired', 'measured'),
                                              ('desired', 'desired')])
-def test_friction_velocity_of_a_sampled_trajectory(module_context, tmp_path, state, friction):
+def test_friction_velocity_of_a_sampled_trajectory(module_context, tmp_path, state, friction,
+                                                   hot_path):
     """friction_velocity picks v_d or the measured v, whatever feedforward_state uses."""
     path = tmp_path / 'friction.yaml'
     path.write_text(FRICTION_FILE)
@@ -255,6 +269,7 @@ def test_friction_velocity_of_a_sampled_trajectory(module_context, tmp_path, sta
         h.wait(lambda: h.node.activity.counts['desired_accelerations'] > before,
                'the trajectory accepted')
         start = START[0] * NS
+        since = compiled_since(h, hot_path)
         for k in range(5):
             stamp_ns = start + int(rng.integers(0, NS))
             q, v, _ = random_states(rng, ARM, core.joint_names)
@@ -269,5 +284,39 @@ def test_friction_velocity_of_a_sampled_trajectory(module_context, tmp_path, sta
             # The other velocity gives another torque: the test tells the two apart.
             other = core.inverse_dynamics(qs, vs, ad, friction_velocity=v if vf is vd else vd)
             assert np.abs(other - ref).max() > 1e-3
+        assert since() in (None, 4, 5), since()
+    finally:
+        h.close()
+
+
+def test_a_zero_stamp_samples_the_trajectory_at_receipt(module_context, model, hot_path):
+    """
+    A joint state stamped 0 is sampled at its receipt (the system clock), on either path.
+
+    The trajectory began 50 s ago and its accelerations ramp 0 → 1 over 100 s: sampled now they
+    are 0.5 (± the test's own delays), where a stamp read as 1970 would give the first point's 0.
+    """
+    h = Harness(module_context, overrides(robot_description=ARM))
+    try:
+        begun = time.time_ns() - 50 * NS
+        msg = trajectory(NAMES, [0.0, 100.0], a=[np.zeros(7), np.ones(7)],
+                         stamp=(begun // NS, begun % NS))
+        before = h.node.activity.counts['desired_accelerations']
+        h.pub_acc.publish(msg)
+        h.wait(lambda: h.node.activity.counts['desired_accelerations'] > before,
+               'the trajectory accepted')
+        since = compiled_since(h, hot_path)
+        for _ in range(5):
+            h.answers.pop((0, 0), None)
+            sent = time.time_ns()
+            send_at(h, NAMES, Q, np.zeros(7), 0)
+            h.wait(lambda: (0, 0) in h.answers, 'the answer to a zero stamp')
+            ramp = (sent - begun) / (100 * NS)
+            low = model.inverse_dynamics(np.array(Q), np.zeros(7), np.full(7, ramp))
+            high = model.inverse_dynamics(np.array(Q), np.zeros(7), np.full(7, ramp + 0.01))
+            got = np.array(h.answers[(0, 0)].effort)
+            assert np.all((got - np.minimum(low, high) >= -1e-9)
+                          & (got - np.maximum(low, high) <= 1e-9)), (got, low, high)
+        assert since() in (None, 4, 5), since()
     finally:
         h.close()

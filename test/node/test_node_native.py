@@ -109,7 +109,7 @@ def test_held_accelerations_and_tip_wrench(held, model, oracle, native_only):
     np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, np.zeros(7)), rtol=0,
                                atol=1e-12)
     h.wait(lambda: compiled(h) == before + 1, 'the stale inputs answered compiled')
-    # A wrench in link4 is re-expressed at θ by Python, for each state while it is held.
+    # A wrench in link4 is re-expressed at each state's θ, compiled, while it is held.
     t_w = accept(h, 'tip_wrench', h.pub_wrench, wrench_msg(w, 'link4'))
     settle(h)
     before = compiled(h)
@@ -118,7 +118,7 @@ def test_held_accelerations_and_tip_wrench(held, model, oracle, native_only):
         at = q + 0.01 * k
         expected = model.inverse_dynamics(at, v, np.zeros(7), model.wrench_to_tip(at, w, 'link4'))
         np.testing.assert_allclose(tau, expected, rtol=0, atol=1e-10)
-    assert compiled(h) == before, 'a wrench in another frame answered by the compiled path'
+    assert compiled(h) == before + 3, 'a wrench in another frame left to Python'
     sleep_until(t_w + HELD + 0.05)
     first_then_compiled(h, lambda: h.torques(NAMES, Q, v), 3, first=False)
 

@@ -80,13 +80,17 @@ def test_a_full_ring_leaves_nothing_behind(arm, native_only):
     The test holds the hot lock (as a slow Python callback would): a NaN state goes to the ring
     first, so every state after it queues behind it until the ring is full and the rest stay
     in rcl's queue (STREAM_DEPTH of them kept). Once Python catches up they must be taken,
-    without waiting for another message to arrive.
+    without waiting for another message to arrive, and answered by the callback: Python has
+    only the NaN state to handle, not the answerable ones queued behind it.
     """
     arm.torques(NAMES, Q, V)
     settle(arm)
     extra = 20
     counts = arm.node.activity.counts
-    before = counts['feedforward_torques']
+
+    def answered():
+        return counts['feedforward_torques'] + compiled(arm)
+    before, before_python = answered(), counts['feedforward_torques']
     # A writer that keeps what it sent until the node has it (the harness's keeps 50).
     pub = arm.peer.create_publisher(JointState, 'joint_states', QoSProfile(
         depth=2 * native_path.RING, reliability=ReliabilityPolicy.RELIABLE))
@@ -102,9 +106,9 @@ def test_a_full_ring_leaves_nothing_behind(arm, native_only):
         time.sleep(0.5)   # delivered meanwhile, into the ring and then rcl's queue
     # Python's answers leave in a burst that the peer's history (50) cannot all keep: the
     # node's own count says what it published, the last answer that nothing stayed behind.
-    arm.wait(lambda: counts['feedforward_torques'] >= before + len(good),
-             'every state answered', 20.0)
-    assert counts['feedforward_torques'] == before + len(good)
+    arm.wait(lambda: answered() >= before + len(good), 'every state answered', 20.0)
+    assert answered() == before + len(good)
+    assert counts['feedforward_torques'] == before_python, 'answerable states left to Python'
     arm.peer.destroy_publisher(pub)
     arm.wait(lambda: good[-1] in arm.answers, 'the answer to the last state')
 

@@ -295,10 +295,6 @@ def test_every_terms_subset_is_the_sum_of_its_terms(module_context, files, hot_p
         before = h.node.activity.counts['tip_wrench']
         h.pub_wrench.publish(wrench_msg(W, TIP))
         h.wait(lambda: h.node.activity.counts['tip_wrench'] > before, 'the wrench accepted')
-        for _ in range(50):   # a layout's first states are Python's, until the context syncs
-            h.torques(NAMES, Q, V)
-            if h.node.native is None or h.node.native.counts()[1]:
-                break
         for size in range(1, len(TERMS) + 1):
             for terms in combinations(TERMS, size):
                 (result,) = h.set_params(feedforward_terms=list(terms))

@@ -76,8 +76,8 @@ MUTATIONS = (
     _one('payload inertia not moved into the tip body frame', 'core/model.py',
          'G[self._tip_body] += transform_spatial_inertia(G_tip, self._T_tip_body)',
          'G[self._tip_body] += G_tip'),
-    _one('wrench_to_tip (one state) moment transfer sign flipped', 'core/model.py',
-         'moment = m - np.array([', 'moment = m + np.array(['),
+    _one('wrench_to_tip (one state) moment transfer sign flipped', 'core/kernels/dynamics.py',
+         'm0 = w[0] - (p1 * f2 - p2 * f1)', 'm0 = w[0] + (p1 * f2 - p2 * f1)'),
     # ---- description/urdf.py
     _one('mimic chain offset not scaled by the outer multiplier', 'description/urdf.py',
          'm, o = m * joint.mimic.multiplier, o + m * joint.mimic.offset',

@@ -29,7 +29,7 @@ import numpy as np
 
 # The kernels, and what their callers need with them (the packing, whether they are compiled).
 __all__ = ['fk_many', 'fk_one', 'HAVE_NUMBA', 'JIT', 'pack_bodies', 'pack_context', 'rnea_many',
-           'rnea_one']
+           'rnea_one', 'wrench_to_tip_one']
 
 # Contraction (FMA), reassociation, no signed zeros, reciprocals: never the flags that let the
 # compiler assume finite values ('nnan', 'ninf', 'fast'), since the kernels test for NaN/inf.
@@ -280,3 +280,49 @@ def fk_many(fb: FloatArray, Q: FloatArray, body: int) -> FloatArray:
             _fk_body(fb, Q[s], R, p, T)
             out[s] = T[body]
     return out
+
+
+@njit(cache=True, inline='always')
+def _link_pose(T: FloatArray, body: int, T_body_link: FloatArray, out: FloatArray) -> None:
+    """Write T_base_link = T_base_body T_body_link (4, 4) into out (T_body_link for body −1)."""
+    if body < 0:
+        out[:, :] = T_body_link
+        return
+    for i in range(4):
+        for j in range(4):
+            out[i, j] = (T[body, i, 0] * T_body_link[0, j] + T[body, i, 1] * T_body_link[1, j]
+                         + T[body, i, 2] * T_body_link[2, j] + T[body, i, 3] * T_body_link[3, j])
+
+
+@njit(cache=True)
+def wrench_to_tip_one(fb: FloatArray, q: FloatArray, frame_body: int, T_body_frame: FloatArray,
+                      tip_body: int, T_body_tip: FloatArray, w: FloatArray, R: FloatArray,
+                      p: FloatArray, T: FloatArray, S: FloatArray, out: FloatArray) -> None:
+    """
+    Write a wrench w = (m, f) given in a link frame (at its origin), in the tip frame, to out.
+
+    ℱ_tip = [Ad_T_frame_tip]ᵀ ℱ_frame = (Rᵀ(m − p × f), Rᵀf) with (R, p) = T_frame_tip at the
+    joint positions q (n,); the frame and the tip are (body, T_body_link) as
+    ``RobotModel.link_frame`` gives them (body −1: fixed to the base). Scratch, nothing
+    allocated: R (nb, 3, 3), p (nb, 3), T (nb, 4, 4), S (2, 4, 4). Units: m [N m], f [N].
+    """
+    if frame_body >= 0 or tip_body >= 0:
+        _fk_body(fb, q, R, p, T)
+    Tf, Tt = S[0], S[1]
+    _link_pose(T, frame_body, T_body_frame, Tf)
+    _link_pose(T, tip_body, T_body_tip, Tt)
+    d0, d1, d2 = Tt[0, 3] - Tf[0, 3], Tt[1, 3] - Tf[1, 3], Tt[2, 3] - Tf[2, 3]
+    # p = R_fᵀ (p_tip − p_frame), in the frame's axes
+    p0 = Tf[0, 0] * d0 + Tf[1, 0] * d1 + Tf[2, 0] * d2
+    p1 = Tf[0, 1] * d0 + Tf[1, 1] * d1 + Tf[2, 1] * d2
+    p2 = Tf[0, 2] * d0 + Tf[1, 2] * d1 + Tf[2, 2] * d2
+    f0, f1, f2 = w[3], w[4], w[5]
+    m0 = w[0] - (p1 * f2 - p2 * f1)
+    m1 = w[1] - (p2 * f0 - p0 * f2)
+    m2 = w[2] - (p0 * f1 - p1 * f0)
+    for i in range(3):   # column i of R = R_fᵀ R_tip
+        r0 = Tf[0, 0] * Tt[0, i] + Tf[1, 0] * Tt[1, i] + Tf[2, 0] * Tt[2, i]
+        r1 = Tf[0, 1] * Tt[0, i] + Tf[1, 1] * Tt[1, i] + Tf[2, 1] * Tt[2, i]
+        r2 = Tf[0, 2] * Tt[0, i] + Tf[1, 2] * Tt[1, i] + Tf[2, 2] * Tt[2, i]
+        out[i] = r0 * m0 + r1 * m1 + r2 * m2
+        out[3 + i] = r0 * f0 + r1 * f1 + r2 * f2
