@@ -181,15 +181,26 @@ class ObserverPath:
         self._state = state
         return state
 
-    def joint_state(self, cfg: Config, buf: bytes, names: Tuple[str, ...], take: np.ndarray,
-                    effort: cdr.Array, dtype: Any, stamp: bytes) -> None:
-        """Observe one answered joint state; cfg.q and cfg.v hold its q and v already."""
+    def joint_state(self, cfg: Config, buf: bytes, names: Tuple[str, ...],
+                    take: Optional[np.ndarray], effort: cdr.Array, dtype: Any,
+                    stamp: bytes) -> None:
+        """
+        Observe one answered joint state; cfg.q and cfg.v hold its q and v already.
+
+        ``take`` is each model joint's index in ``names``; None for a partial state, which is
+        not observed (counted as without effort: the held joints have no measured torque).
+        """
         state = self._state
         if state is None or state.cfg is not cfg:
             state = self._switch(cfg)
             if state is None:
                 return
         counts = self.counts
+        if take is None:
+            counts['no_effort'] += 1
+            self._wait('joint_states lack model joints (held from other messages, '
+                       "joint_state_hold): the observer needs every joint's measured torque")
+            return
         if effort.count != len(names):
             counts['no_effort'] += 1
             self._wait(f'joint_states carry no effort ({effort.count} values for '

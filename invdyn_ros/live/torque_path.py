@@ -69,9 +69,8 @@ class TorquePath:
         self.state_note = 'measured: no trajectory'
         """What feedforward_state 'desired' uses now, for the diagnostics."""
         self.answered: Optional[Tuple[Config, JointStateEntry, bytes]] = None
-        """The configuration, layout and bytes of the last joint state answered the plain way
-        (every model joint named, no trajectory): what the compiled path (node/native_path.py)
-        answers on."""
+        """The configuration, layout and bytes of the last joint state answered: what the
+        compiled path (node/native_path.py) answers on."""
 
     # ------------------------------------------------------------------ joint states
     def joint_state(self, buf: bytes) -> None:
@@ -142,10 +141,9 @@ class TorquePath:
         stamp = cdr.stamp(buf, entry.layout)
         self.publish(out.message(stamp), command)
         activity.counts['feedforward_torques'] += 1
-        if take is not None:
-            answered = self.answered
-            if answered is None or answered[1] is not entry or answered[0] is not cfg:
-                self.answered = (cfg, entry, buf)
+        answered = self.answered
+        if answered is None or answered[1] is not entry or answered[0] is not cfg:
+            self.answered = (cfg, entry, buf)
         if self.observer is not None:
             self.observer.joint_state(cfg, buf, entry.names, take, entry.effort, dtype, stamp)
 

@@ -58,14 +58,15 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
         return None, {}
     entry = answered[1]
     layout = entry.layout
-    if layout.order != '<' or entry.take is None or not entry.answer:
+    if layout.order != '<' or not entry.answer:
         return None, {}
     fb, ctx, jt = cfg.terms.kernel_arrays
     n, nb = cfg.q.size, fb.shape[0]
     keep: Dict[str, Any] = {
         'expect': np.frombuffer(bytes(answered[2]), np.uint8).copy(),
         'spans': np.array([(a, b) for a, b, _ in layout.spans], np.int64).reshape(-1, 2),
-        'take': np.ascontiguousarray(entry.take, np.int64),
+        'take': np.ascontiguousarray(np.arange(n) if entry.take is None else entry.take,
+                                     np.int64),
         'inpos': np.zeros(max(entry.position.count, 1)),
         'invel': np.zeros(max(entry.velocity.count, 1)),
         'q': np.zeros(n), 'v': np.zeros(n), 'tau': np.zeros(n), 'zeros': np.zeros(n),
@@ -103,12 +104,26 @@ def build(native: Any, cfg, answered) -> Tuple[Optional[Dict[int, int]], Dict[st
                        ('wposes', k.X_WPOSES), ('wpair', k.X_WPAIR), ('wattip', k.X_WATTIP)):
         words[word] = _address(keep[name])
     keep['cfg'] = cfg
-    words[k.X_NREC] = entry.record.size
-    if entry.record.size:
+    # Which values are which model joints: a full message names all (take), a partial one
+    # some (dst ← src) and the others come from the hold (fill).
+    if entry.take is None:
+        dst, src, record_src = entry.dst, entry.src, entry.record_src
+    else:
+        dst, src, record_src = np.arange(n), entry.take, entry.take[entry.record]
+    for name, values in (('dst', dst), ('src', src), ('fill', entry.fill),
+                         ('rec', entry.record), ('recsrc', record_src)):
+        keep[name] = np.ascontiguousarray(values, np.int64)
+    keep['holdlimit'] = np.array([cfg.settings.joint_state_hold])
+    words.update({k.X_NDST: dst.size, k.X_DST: _address(keep['dst']),
+                  k.X_SRC: _address(keep['src']), k.X_NFILL: entry.fill.size,
+                  k.X_FILL: _address(keep['fill']), k.X_NREC: entry.record.size,
+                  k.X_REC: _address(keep['rec']), k.X_RECSRC: _address(keep['recsrc']),
+                  k.X_HOLDLIMIT: _address(keep['holdlimit'])})
+    if entry.record.size or entry.fill.size:
         hold = path._held(cfg)   # the torque path's JointHold, written by either path
-        keep['rec'], keep['hold'] = np.ascontiguousarray(entry.record, np.int64), hold
-        words.update({k.X_REC: _address(keep['rec']), k.X_HOLDQ: _address(hold.q),
-                      k.X_HOLDV: _address(hold.v), k.X_HOLDT: _address(hold.t)})
+        keep['hold'] = hold
+        words.update({k.X_HOLDQ: _address(hold.q), k.X_HOLDV: _address(hold.v),
+                      k.X_HOLDT: _address(hold.t)})
     words.update(held_inputs(native, keep))
     for name, template, buf_word, off_word, msg_word in (
             ('out', cfg.torques, k.X_OUTBUF, k.X_OUTOFF, k.X_OUTMSG),
@@ -133,7 +148,8 @@ def _observer_context(native: Any, cfg, entry, keep: Dict[str, Any],
     """Add the observer's words (its own arrays: one observer, whichever path steps it)."""
     k, observer = native._k, native._path.observer
     state = observer.state
-    if state is None or state.cfg is not cfg or entry.effort.count != len(entry.names):
+    if (state is None or state.cfg is not cfg or entry.take is None
+            or entry.effort.count != len(entry.names)):
         return False   # the Python path says why (no effort) or starts the observer
     n = cfg.q.size
     cb, grav, T_bt, jt, tip = cfg.model.velocity_arrays()

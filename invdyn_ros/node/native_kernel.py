@@ -76,7 +76,11 @@ import numpy as np
  # a held wrench in another link's frame, re-expressed in tip_link at each state's θ: the
  # frame's and the tip's (body, T_body_link), the poses' scratch, the wrench in tip_link
  X_WFBODY, X_WFRAME, X_WTBODY, X_WTIP, X_WPOSES, X_WPAIR, X_WATTIP,
- TABLE_SIZE) = range(165)
+ # which message values are which model joints (dst ← src: every model joint for a full
+ # message), the joints a partial one lacks (filled from the hold if seen within
+ # joint_state_hold [s], a float64) and the message index of each joint it holds (X_REC)
+ X_NDST, X_DST, X_SRC, X_NFILL, X_FILL, X_RECSRC, X_HOLDLIMIT,
+ TABLE_SIZE) = range(172)
 SLOT_BYTES = 64
 """sizeof(rcutils_uint8_array_t): the ring's slots, each rcl_take'n into directly."""
 RNEA_VELOCITY, RNEA_ACCELERATION, RNEA_WRENCH = np.uint64(1), np.uint64(2), np.uint64(4)
@@ -197,12 +201,57 @@ def _now(T) -> np.uint64:
 
 
 @njit(cache=True)
-def _gather(T, src_word, offset_word, count_word, take, out, buf) -> None:
+def _values(T, src_word, offset_word, count_word, buf):
+    """Copy a float64 array of the message into its aligned scratch; return the scratch."""
     count = _n(T[count_word])
     _call3(T[F_MEMCPY], T[src_word], buf + T[offset_word], np.uint64(8 * count))
-    values = carray(_f64(T[src_word]), (count,))
+    return carray(_f64(T[src_word]), (count,))
+
+
+@njit(cache=True)
+def _gather(T, src_word, offset_word, count_word, take, out, buf) -> None:
+    values = _values(T, src_word, offset_word, count_word, buf)
     for k in range(out.shape[0]):
         out[k] = values[take[k]]
+
+
+@njit(cache=True)
+def _state(T, buf, now, q, v) -> bool:
+    """
+    Read θ, θ̇ of every model joint from the message (or the hold); False: Python's to handle.
+
+    JointHold.record's and inputs.fill_partial's rules, on their arrays (receipt time [s]): the
+    model joints outside ``joints`` it names are held; those a partial message lacks are taken
+    from the hold, unless one was not seen within joint_state_hold (Python refuses it).
+    """
+    n = q.shape[0]
+    positions = _values(T, X_INPOS, X_POS, X_NPOS, buf)
+    nvel = _n(T[X_NVEL])
+    velocities = _values(T, X_INVEL, X_VEL, X_NVEL, buf)
+    ndst = _n(T[X_NDST])
+    dst, src = carray(_i64(T[X_DST]), (ndst,)), carray(_i64(T[X_SRC]), (ndst,))
+    for i in range(ndst):
+        q[dst[i]] = positions[src[i]]
+        v[dst[i]] = velocities[src[i]] if nvel else 0.0
+    nrec, nfill = _n(T[X_NREC]), _n(T[X_NFILL])
+    if nrec == 0 and nfill == 0:
+        return True
+    hold_q = carray(_f64(T[X_HOLDQ]), (n,))
+    hold_v = carray(_f64(T[X_HOLDV]), (n,))
+    hold_t = carray(_f64(T[X_HOLDT]), (n,))
+    seconds = now * 1e-9
+    rec, rec_src = carray(_i64(T[X_REC]), (nrec,)), carray(_i64(T[X_RECSRC]), (nrec,))
+    for i in range(nrec):
+        j, k = rec[i], rec_src[i]
+        hold_q[j], hold_v[j], hold_t[j] = positions[k], velocities[k] if nvel else 0.0, seconds
+    limit = carray(_f64(T[X_HOLDLIMIT]), (1,))[0]
+    fill = carray(_i64(T[X_FILL]), (nfill,))
+    for i in range(nfill):
+        j = fill[i]
+        if not seconds - hold_t[j] <= limit:
+            return False   # Python refuses it, naming the joints not seen
+        q[j], v[j] = hold_q[j], hold_v[j]
+    return True
 
 
 @njit(cache=True)
@@ -220,30 +269,17 @@ def _answer(T, slot, now) -> bool:
             if got[i] != expect[i]:
                 return False
     n = _n(T[X_N])
-    take = carray(_i64(T[X_TAKE]), (n,))
     q = carray(_f64(T[X_Q]), (n,))
     v = carray(_f64(T[X_V]), (n,))
-    _gather(T, X_INPOS, X_POS, X_NPOS, take, q, buf)
-    if T[X_NVEL] > 0:
-        _gather(T, X_INVEL, X_VEL, X_NVEL, take, v, buf)
-    else:
-        v[:] = 0.0
+    if not _state(T, buf, now, q, v):
+        return False
     for k in range(n):
         if not (np.isfinite(q[k]) and np.isfinite(v[k])):
             return False   # Python refuses it, naming the joints
-    nrec = _n(T[X_NREC])
-    if nrec > 0:   # JointHold.record's rules, on its arrays (receipt time in seconds)
-        rec = carray(_i64(T[X_REC]), (nrec,))
-        hold_q = carray(_f64(T[X_HOLDQ]), (n,))
-        hold_v = carray(_f64(T[X_HOLDV]), (n,))
-        hold_t = carray(_f64(T[X_HOLDT]), (n,))
-        for i in range(nrec):
-            j = rec[i]
-            hold_q[j], hold_v[j], hold_t[j] = q[j], v[j], now * 1e-9
     observe = T[X_OBS] != _ZERO
-    if observe:
+    if observe:   # a message naming every model joint (native_context: the observer's)
         tau_m = carray(_f64(T[X_TAUM]), (n,))
-        _gather(T, X_INEFF, X_EFF, X_NEFF, take, tau_m, buf)
+        _gather(T, X_INEFF, X_EFF, X_NEFF, carray(_i64(T[X_TAKE]), (n,)), tau_m, buf)
         for k in range(n):
             if not np.isfinite(tau_m[k]):
                 return False   # Python answers it and reports the effort

@@ -371,8 +371,7 @@ class NativeJointStates:
         if cfg is None or answered is None or answered[0] is cfg:
             return
         entry = joint_state_entry(cfg, answered[2])
-        if (isinstance(entry, Refusal) or entry.refusal is not None or entry.take is None
-                or not entry.answer):
+        if isinstance(entry, Refusal) or entry.refusal is not None or not entry.answer:
             return
         path.answered = (cfg, entry, answered[2])
         observer = path.observer

@@ -153,7 +153,8 @@ FINGERS = ['left_finger_a_joint', 'right_finger_a_joint']
 """dual_arm's gripper joints (each finger_b mimics its finger_a)."""
 
 
-def test_arm_and_gripper_on_two_publishers(module_context):
+def test_arm_and_gripper_on_two_publishers(module_context, hot_path):
+    """The arm's partial states take the gripper's held values; on the native pass compiled."""
     dual = RobotModel.from_urdf_string(DUAL)
     arm = [j for j in dual.joint_names if j not in FINGERS]
     h = Harness(module_context, overrides(robot_description=DUAL, joints=arm,
@@ -177,6 +178,7 @@ def test_arm_and_gripper_on_two_publishers(module_context):
         time.sleep(0.1)
         assert len(h.answers) == answered, 'a gripper-only message was answered'
         index = [dual.joint_names.index(j) for j in arm]
+        since = compiled_since(h, hot_path)
         for _ in range(5):
             q, v = rng.uniform(-1, 1, len(arm)), rng.normal(0, 1, len(arm))
             stamp = h.send_state(arm, q, v)
@@ -187,7 +189,9 @@ def test_arm_and_gripper_on_two_publishers(module_context):
             ref = oracle.inverse_dynamics(qm, vm, np.zeros(dual.nq))[index]
             assert_close(np.array(h.answers[stamp].effort), ref, 1e-9, 'held gripper')
         assert list(h.answers[stamp].name) == arm
-        # The gripper goes quiet past joint_state_hold: refused again.
+        assert since() in (None, 4, 5), since()   # the arm layout's first state is Python's
+        # The gripper goes quiet past joint_state_hold: refused again (the callback leaves it
+        # to Python, which refuses it).
         time.sleep(0.7)
         h.refused(lambda: h.send_state(arm, np.zeros(len(arm))), 'joint_states/missing_joint',
                   arm + FINGERS, np.zeros(len(arm) + 2))

@@ -271,7 +271,8 @@ def test_live_gravity_on_the_compiled_path(module_context, model, native_only):
 def test_a_subset_of_joints_on_the_compiled_path_holds_the_others(module_context, model,
                                                                   native_only):
     # `joints` leaves joint6 and joint7 out: full states are answered compiled, and their
-    # joint6/joint7 values are held for a partial state (joints 1-5 only), as Python holds them.
+    # joint6/joint7 values are held for partial states (joints 1-5 only), as Python holds them;
+    # the partial states too are answered compiled, after their layout's first.
     joints = NAMES[:5]
     h = Harness(module_context, overrides(robot_description=ARM, tip_link=TIP, joints=joints))
     try:
@@ -285,10 +286,13 @@ def test_a_subset_of_joints_on_the_compiled_path_holds_the_others(module_context
                                        rtol=0, atol=1e-12)
             last['q'], last['v'] = q, v
         first_then_compiled(h, one, 5)
-        q, v, _a = random_states(rng, ARM, model.joint_names)
-        q[5:], v[5:] = last['q'][5:], last['v'][5:]   # what the last compiled state held
-        tau = h.torques(joints, q[:5], v[:5])
-        np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, np.zeros(7))[:5],
-                                   rtol=0, atol=1e-12)
+
+        def partial():
+            q, v, _a = random_states(rng, ARM, model.joint_names)
+            q[5:], v[5:] = last['q'][5:], last['v'][5:]   # what the last full state held
+            tau = h.torques(joints, q[:5], v[:5])
+            np.testing.assert_allclose(tau, model.inverse_dynamics(q, v, np.zeros(7))[:5],
+                                       rtol=0, atol=1e-12)
+        first_then_compiled(h, partial, 5)
     finally:
         h.close()

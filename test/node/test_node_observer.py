@@ -291,3 +291,32 @@ def test_without_subscribers_nothing_is_encoded_but_collisions_still_are(module_
                'every state observed')
     finally:
         h.close()
+
+
+def test_partial_states_get_torques_and_the_observer_says_why_it_waits(module_context, model,
+                                                                       capfd):
+    """Joints outside `joints` held from a full state: partial states answered, not observed."""
+    h = Harness(module_context, [
+        Parameter('robot_description', value=ARM), Parameter('joints', value=NAMES[:5]),
+        Parameter('observer.enabled', value=True), Parameter('observer.gain', value=[K])])
+    try:
+        full = np.array(Q) + 0.1
+        h.torques(NAMES, full, [0.0] * 7)
+        diag_before = len(h.diagnostics)
+        q = full.copy()
+        q[:5] -= 0.2
+        for _ in range(3):
+            stamp = h.next_stamp()
+            msg = JointState(name=NAMES[:5], position=q[:5].tolist(), velocity=[0.0] * 5,
+                             effort=[1.0] * 5)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+            h.pub_js.publish(msg)
+            h.wait(lambda: stamp in h.answers, 'the torques of a partial state')
+            np.testing.assert_allclose(h.answers[stamp].effort,
+                                       model.gravity_torques(q)[:5], rtol=0, atol=1e-9)
+        status = wait_status(h, diag_before, lambda s: 'lack model joints' in s.message,
+                             'the observer saying why it waits')
+        assert status.level == DiagnosticStatus.WARN
+        assert 'joint state handling failed' not in capfd.readouterr().err
+    finally:
+        h.close()
