@@ -309,3 +309,40 @@ def test_every_terms_subset_is_the_sum_of_its_terms(module_context, files, hot_p
                     assert native is not None and native.counts()[1] > answered, terms
     finally:
         h.close()
+
+
+def test_a_flood_of_parameter_sets_is_refused_unchecked(module_context):
+    """
+    Beyond PARAMETER_SETS a second a set is refused unchecked; then sets are checked again.
+
+    The flood is of sets the check refuses at once (an unknown feed-forward term), eight in
+    flight at a time (the service's request queue keeps ten).
+    """
+    from invdyn_ros.node.node import PARAMETER_SETS
+    h = Harness(module_context, overrides(robot_description=ARM))
+    try:
+        assert h.params.wait_for_services(timeout_sec=10.0)
+        time.sleep(1.0)   # the budget full
+        start = time.monotonic()
+        results = []
+        for k in range(0, 3 * PARAMETER_SETS, 8):
+            futures = [h.params.set_parameters(overrides(feedforward_terms=[f'bogus{i}']))
+                       for i in range(k, k + 8)]
+            h.wait(lambda: all(f.done() for f in futures), 'eight sets answered')
+            results += [f.result().results[0] for f in futures]
+        spent = time.monotonic() - start
+        assert not any(r.successful for r in results)
+        flood = [r for r in results if 'parameter sets a second: refused unchecked' in r.reason]
+        checked = [r for r in results if 'unknown term' in r.reason]
+        assert len(flood) + len(checked) == len(results), {r.reason for r in results}
+        # A burst of PARAMETER_SETS, and what the budget refilled meanwhile, is checked.
+        assert PARAMETER_SETS <= len(checked) <= PARAMETER_SETS * (1 + spent) + 1, (
+            len(checked), spent)
+        assert flood, f'{len(results)} sets in {spent:.2f} s, none refused as a flood'
+        assert h.node.activity.rejected.get('parameters/flood') == len(flood)
+        time.sleep(1.0)
+        (result,) = h.set_params(acceleration_timeout=0.25)
+        assert result.successful, result.reason
+        assert h.node.get_parameter('acceleration_timeout').value == 0.25
+    finally:
+        h.close()
