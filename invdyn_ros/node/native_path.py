@@ -5,14 +5,14 @@ invdyn_node's joint_states subscription answered by compiled code on the DDS thr
 The subscription is rcl's (created through rclpy's C binding, not added to any executor) and
 its on-new-message callback is :data:`invdyn_ros.node.native_kernel.on_joint_states`. Per joint
 state no Python runs, no thread wakes and nothing allocates while the *fast context* holds: the
-configuration in use with the layout of the last message Python answered the plain way (every
-model joint named, little-endian), any feed-forward terms, the held accelerations and tip wrench
-copied in with their deadlines, the held trajectory's arrays, the observer's arrays
-(:mod:`native_context`). Everything else — the first message of a layout, a refusal, a wrench in
-another frame, a partial state — is
+configuration in use with the layout of the last message Python answered (little-endian; a
+partial one takes the joints it lacks from the held values), any feed-forward terms, the held
+accelerations, tip wrench and trajectory with their deadlines, the observer's arrays
+(:mod:`native_context`). Everything else — the first message of a layout, a refusal — is
 queued in a ring of taken messages and answered by
 :class:`invdyn_ros.live.torque_path.TorquePath` on this module's hot thread, in arrival order,
-with the same keys, counters and warnings as the Python path. After each input Python handles,
+with the same keys, counters and warnings as the Python path; the states queued behind it are
+offered to the callback's code first (``answer_waiting``). After each input Python handles,
 :meth:`NativeJointStates.sync` rewrites the fast context under the callback's mutex (or turns it
 off), so a message sees one configuration whole.
 
@@ -177,14 +177,14 @@ class NativeJointStates:
         # Adopted from AwaitingBuild (kept if this fails), or made here (destroyed if it does).
         self._owns = subscriptions is None
         self._subs = subs = subscriptions or Subscriptions(node, qos, inputs)
-        # The other inputs through the same ring, so that Python applies every topic in the
-        # order its messages were taken (an acceleration sent before a state is used for it).
-        self._sub, self._inputs = subs.joint_states, subs.inputs
+        # The other inputs go through the same ring (subs.inputs, H_IN1..), so that Python
+        # applies every topic in the order its messages were taken (an acceleration sent
+        # before a state is used for it).
         a = rcl.addr
         for word, value in ((k.F_TAKE, a['take']), (k.F_PUBLISH, a['publish']),
                             (k.F_TRYLOCK, a['trylock']), (k.F_UNLOCK, a['unlock']),
                             (k.F_CLOCK, a['clock']), (k.F_MEMCPY, a['memcpy']),
-                            (k.F_NOTIFY, a['notify']), (k.H_SUB, self._sub.pointer),
+                            (k.F_NOTIFY, a['notify']), (k.H_SUB, subs.joint_states.pointer),
                             (k.H_MUTEX, _address(self._mutex)), (k.H_EVENTFD, self._efd),
                             (k.H_TIMESPEC, _address(self._timespec)),
                             (k.R_SLOTS, ctypes.addressof(self._slots)), (k.R_CAP, RING),
@@ -192,7 +192,7 @@ class NativeJointStates:
                             (k.R_RECEIVED, _address(self._received)),
                             (k.H_INFO, ctypes.addressof(self._info))):
             T[word] = value
-        for word, (sub, _) in zip((k.H_IN1, k.H_IN2, k.H_IN3), self._inputs):
+        for word, (sub, _) in zip((k.H_IN1, k.H_IN2, k.H_IN3), subs.inputs):
             T[word] = sub.pointer
         if path.observer is not None:
             path.observer.native = self.observer_counts
@@ -278,7 +278,7 @@ class NativeJointStates:
                 if tag == k.TAG_JOINT_STATES:
                     self._path.joint_state(buf)
                 else:
-                    self._inputs[tag - 1][1].handle(buf)
+                    self._subs.inputs[tag - 1][1].handle(buf)
                 self.sync()
             # Only now is the slot free: until then the compiled path queues behind it.
             with self._locked():

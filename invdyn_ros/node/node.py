@@ -59,10 +59,6 @@ the process (the scheduler, a reload's child on the same core) up to 50 ms at 2 
 state. Every answer carries its input's stamp, so a controller can tell a late one."""
 SWITCH_INTERVAL = 0.0005
 """The process's GIL switch interval [s] (sys.setswitchinterval), set by main()."""
-PARAMETER_SETS = 50
-"""Parameter sets the node checks per second, in a burst of as many: beyond, a set is refused
-unchecked. Each check reads and validates on the node's one interpreter, beside the joint
-states; a participant that sets parameters back to back must not starve them."""
 
 
 class StartupError(RuntimeError):
@@ -126,8 +122,7 @@ class InverseDynamicsNode(Node):
             raise StartupError(f'bad parameter: {err}') from None
         self._settings = settings
         self._pending = None
-        self._set_budget = (float(PARAMETER_SETS), time.monotonic())
-        """(sets that may still be checked now, when that was counted [s, monotonic])."""
+        self._set_budget = params.SetBudget()
         self._update_refused = ''
         """The last reason description_updates refused a description for ('' = none)."""
         self._limits_seen: Tuple[Any, int] = (None, 0)
@@ -471,9 +466,9 @@ class InverseDynamicsNode(Node):
 
     def _on_set_parameters(self, changed: List[Parameter]) -> SetParametersResult:
         self._pending = None
-        if not self._may_check_a_set():
-            reason = (f'more than {PARAMETER_SETS} parameter sets a second: refused unchecked; '
-                      'set it again')
+        if not self._set_budget.take():
+            reason = (f'more than {params.PARAMETER_SETS} parameter sets a second: refused '
+                      'unchecked; set it again')
             self._reject('parameters', 'flood', reason)
             return SetParametersResult(successful=False, reason=reason)
         try:
@@ -483,17 +478,6 @@ class InverseDynamicsNode(Node):
             reason = f'{type(err).__name__} while checking the parameters: {err}'
             self.get_logger().error(f'parameter set refused: {reason}')
             return SetParametersResult(successful=False, reason=reason)
-
-    def _may_check_a_set(self) -> bool:
-        """Take one set from the budget (a token bucket of PARAMETER_SETS a second)."""
-        left, then = self._set_budget
-        now = time.monotonic()
-        left = min(float(PARAMETER_SETS), left + (now - then) * PARAMETER_SETS)
-        if left < 1.0:
-            self._set_budget = (left, now)
-            return False
-        self._set_budget = (left - 1.0, now)
-        return True
 
     def _check_parameters(self, changed: List[Parameter]) -> SetParametersResult:
         values = dict(self._values)

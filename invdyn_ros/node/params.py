@@ -6,6 +6,7 @@ The parameters of invdyn_node on rclpy: descriptors made from the settings table
 values is the rclpy-free :func:`invdyn_ros.live.settings.validate`.
 """
 import os
+import time
 from typing import AbstractSet, Any, Dict, Mapping
 
 from invdyn_ros.live.settings import DEVELOPER_DEFAULTS, PARAMETERS, RUNTIME, Spec
@@ -62,3 +63,27 @@ def read(node: Node, table: Mapping[str, Spec] = PARAMETERS) -> Dict[str, Any]:
         except ParameterUninitializedException:
             values[name] = None
     return values
+
+
+PARAMETER_SETS = 50
+"""Parameter sets the node checks per second, in a burst of as many: beyond, a set is refused
+unchecked. Each check reads and validates on the node's one interpreter, beside the joint
+states; a participant that sets parameters back to back must not starve them."""
+
+
+class SetBudget:
+    """A token bucket of PARAMETER_SETS parameter sets a second, full at first."""
+
+    def __init__(self) -> None:
+        self._left, self._then = float(PARAMETER_SETS), time.monotonic()
+
+    def take(self) -> bool:
+        """Take one set from the budget; False when it is spent (the set is refused)."""
+        now = time.monotonic()
+        left = min(float(PARAMETER_SETS), self._left + (now - self._then) * PARAMETER_SETS)
+        self._then = now
+        if left < 1.0:
+            self._left = left
+            return False
+        self._left = left - 1.0
+        return True

@@ -318,7 +318,7 @@ def test_a_flood_of_parameter_sets_is_refused_unchecked(module_context):
     The flood is of sets the check refuses at once (an unknown feed-forward term), eight in
     flight at a time (the service's request queue keeps ten).
     """
-    from invdyn_ros.node.node import PARAMETER_SETS
+    from invdyn_ros.node.params import PARAMETER_SETS
     h = Harness(module_context, overrides(robot_description=ARM))
     try:
         assert h.params.wait_for_services(timeout_sec=10.0)
